@@ -1,0 +1,57 @@
+"""Argument checks shared by every layer: one-line errors that name the argument."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exceptions import InputError
+
+
+def as_array(value, name: str, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+    """Return ``value`` as a finite float64 array of the given shape (None = any size).
+
+    Raises :class:`InputError` naming ``name`` on a wrong shape, type or a non-finite entry.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numeric, got {type(value).__name__}") from None
+    if shape is not None:
+        ok = arr.ndim == len(shape) and all(
+            s is None or s == d for s, d in zip(shape, arr.shape, strict=False)
+        )
+        if not ok:
+            dims = ["n" if s is None else str(s) for s in shape]
+            want = "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
+            raise InputError(f"{name} must have shape {want}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be finite, got a NaN or inf")
+    return arr
+
+
+def as_scalar(value, name: str, *, minimum: float | None = None, positive: bool = False) -> float:
+    """Return ``value`` as a finite float, optionally bounded below."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InputError(f"{name} must be a number, got {type(value).__name__}")
+    x = float(value)
+    if not np.isfinite(x):
+        raise InputError(f"{name} must be finite, got {x}")
+    if positive and x <= 0.0:
+        raise InputError(f"{name} must be > 0, got {x}")
+    if minimum is not None and x < minimum:
+        raise InputError(f"{name} must be >= {minimum}, got {x}")
+    return x
+
+
+def as_rotation(value, name: str, tol: float = 1e-2) -> np.ndarray:
+    """Return the nearest rotation matrix to ``value`` (polar decomposition).
+
+    Accepts matrices orthonormal to ``tol`` (the book prints its rotations to three
+    decimals) and rejects anything further from SO(3).
+    """
+    m = as_array(value, name, (3, 3))
+    u, _, vt = np.linalg.svd(m)
+    r = u @ vt
+    if np.linalg.det(r) < 0 or np.max(np.abs(m - r)) > tol:
+        raise InputError(f"{name} is not a rotation matrix (orthonormal with det +1, to {tol})")
+    return r

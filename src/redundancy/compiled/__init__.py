@@ -1,0 +1,6 @@
+"""The compiled hot path: every numba kernel of the library lives in this package.
+
+Each module here has a plain-numpy twin of the same math in
+:mod:`redundancy.reference`, which the tests compare against.
+Kernels take plain arrays (no Python objects) and allocate nothing.
+"""

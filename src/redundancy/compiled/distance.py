@@ -1,0 +1,1013 @@
+"""Numba kernels: signed distances and critical points between spheres, capsules, cylinders.
+
+Every length is in metres, in world coordinates.
+
+Packed primitive row (a contract with the other kernels), float64[8]::
+
+    [kind, x0, y0, z0, x1, y1, z1, radius]
+
+with ``kind`` = :data:`SPHERE` (0, ``p1`` stored equal to ``p0`` and ignored),
+:data:`CAPSULE` (1, the segment ``p0-p1`` swept by a ball) or :data:`CYLINDER` (2, flat-ended,
+axis from ``p0`` to ``p1``). A zero-length cylinder has no axis of its own: it is a flat disc
+normal to world +z.
+
+Result row, float64[10]::
+
+    [d, pa_x, pa_y, pa_z, pb_x, pb_y, pb_z, n_x, n_y, n_z]
+
+``d`` is the signed distance (negative when the primitives overlap), ``pa``/``pb`` the critical
+(witness) points on ``a`` and ``b``, ``n`` the unit normal from ``a`` to ``b``. In every case
+``pb - pa = d * n`` (to rounding), and moving ``b`` by ``-d * n`` when ``d < 0`` separates the
+pair (they end up touching).
+
+Algorithms (see ``docs/geometry.md``):
+
+* a sphere is a capsule with a zero-length segment and a zero-radius cylinder is a capsule of
+  radius 0, so every pair without a (fat) cylinder is a pair of *swept segments*: the closest
+  points of the two core segments (clamped parameters, parallel segments resolved to the middle
+  of their overlap) give the exact distance ``|q - p| - ra - rb``; when the primitives overlap
+  its magnitude is exactly the penetration depth (minimum translation distance);
+* sphere-cylinder: the closest point of the solid cylinder to the centre, closed form, exact
+  (also the penetration depth);
+* capsule-cylinder and cylinder-cylinder: GJK on the support functions of the core shapes
+  (capsule segment, cylinder) for the distance, and EPA for the penetration depth when the
+  cores overlap. GJK stops when its duality gap is below ``GJK_TOL * S`` (``S`` the size of the
+  pair, see :func:`_pair_scale`), EPA when its gap is below ``EPA_TOL * S``; both have a fixed
+  iteration cap. The EPA depth returned is an upper bound of the true depth (the overlap of the
+  supports along the returned normal, so translating ``b`` by it always separates the pair).
+
+The kernels allocate nothing on the heap: vectors are tuples of scalars, and the GJK simplex and
+EPA polytope live in fixed-size stack buffers (:func:`_stack_f64`, :func:`_stack_i64`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+SPHERE = 0
+CAPSULE = 1
+CYLINDER = 2
+ROW_SIZE = 8
+OUT_SIZE = 10
+
+#: GJK stops when (upper - lower bound of the distance) <= GJK_TOL * S, S the pair size (m).
+GJK_TOL = 1e-12
+GJK_MAX_ITER = 96
+#: EPA stops when (upper - lower bound of the depth) <= EPA_TOL * S.
+EPA_TOL = 1e-9
+EPA_MAX_VERTS = 128
+_EPA_MAX_FACES = 2 * EPA_MAX_VERTS
+_EPA_MAX_EDGES = 3 * EPA_MAX_VERTS
+
+# Supports treat |cos| <= 1e-12 as exactly perpendicular/parallel so that flat features
+# (caps, side lines) return their middle: witness points then sit mid-contact.
+_SUPPORT_EPS2 = 1e-24
+# Nearly parallel segments (sin^2 of the angle below this) are treated as parallel.
+_PARALLEL_EPS = 1e-12
+# Relative size (squared) below which a difference vector is treated as zero.
+_ZERO_EPS2 = 1e-28
+
+_GJK_BUF = 28  # 4 simplex points (12) + 4 support points on a (12) + 4 weights
+_EPA_VBUF = 3 * EPA_MAX_VERTS
+_EPA_FBUF = 3 * _EPA_MAX_FACES
+_EPA_EBUF = 2 * _EPA_MAX_EDGES
+
+_INF = np.inf
+
+
+# ---------------------------------------------------------------------------------------------
+# stack buffers
+# ---------------------------------------------------------------------------------------------
+
+
+@intrinsic
+def _stack_f64(typingctx, n):
+    """Pointer to ``n`` float64 on the caller's stack (``n`` a compile-time constant)."""
+    if not isinstance(n, types.IntegerLiteral):
+        return None
+    size = n.literal_value
+
+    def codegen(context, builder, sig, args):
+        return cgutils.alloca_once(builder, context.get_value_type(types.float64), size=size)
+
+    return types.CPointer(types.float64)(n), codegen
+
+
+@intrinsic
+def _stack_i64(typingctx, n):
+    """Pointer to ``n`` int64 on the caller's stack (``n`` a compile-time constant)."""
+    if not isinstance(n, types.IntegerLiteral):
+        return None
+    size = n.literal_value
+
+    def codegen(context, builder, sig, args):
+        return cgutils.alloca_once(builder, context.get_value_type(types.int64), size=size)
+
+    return types.CPointer(types.int64)(n), codegen
+
+
+# ---------------------------------------------------------------------------------------------
+# 3-vectors as tuples
+# ---------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@numba.njit(cache=True)
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@numba.njit(cache=True)
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@numba.njit(cache=True)
+def _mul(a, s):
+    return (a[0] * s, a[1] * s, a[2] * s)
+
+
+@numba.njit(cache=True)
+def _div(a, s):
+    return (a[0] / s, a[1] / s, a[2] / s)
+
+
+@numba.njit(cache=True)
+def _madd(a, s, b):
+    """a + s * b."""
+    return (a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2])
+
+
+@numba.njit(cache=True)
+def _neg(a):
+    return (-a[0], -a[1], -a[2])
+
+
+@numba.njit(cache=True)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@numba.njit(cache=True)
+def _clamp01(x):
+    if x < 0.0:
+        return 0.0
+    if x > 1.0:
+        return 1.0
+    return x
+
+
+@numba.njit(cache=True)
+def _perp(u):
+    """A unit vector perpendicular to the unit vector ``u`` (deterministic choice)."""
+    ax = abs(u[0])
+    ay = abs(u[1])
+    az = abs(u[2])
+    # cross with the world axis least aligned with u: best conditioned
+    if ax <= ay and ax <= az:
+        p = (0.0, u[2], -u[1])
+    elif ay <= az:
+        p = (-u[2], 0.0, u[0])
+    else:
+        p = (u[1], -u[0], 0.0)
+    return _div(p, math.sqrt(_dot(p, p)))
+
+
+@numba.njit(cache=True)
+def _axis(p0, p1):
+    """Unit axis and length (m) of segment p0-p1; a zero-length segment gets world +z."""
+    e = _sub(p1, p0)
+    ll = _dot(e, e)
+    if ll > 0.0:
+        length = math.sqrt(ll)
+        return _div(e, length), length
+    return (0.0, 0.0, 1.0), 0.0
+
+
+@numba.njit(cache=True)
+def _row_parts(row):
+    """(kind, p0, p1, radius) of a packed row; a sphere's p1 is its p0."""
+    kind = row[0]
+    p0 = (row[1], row[2], row[3])
+    if kind == SPHERE:
+        return SPHERE, p0, p0, row[7]
+    if kind == CAPSULE:
+        return CAPSULE, p0, (row[4], row[5], row[6]), row[7]
+    if kind == CYLINDER:
+        return CYLINDER, p0, (row[4], row[5], row[6]), row[7]
+    raise ValueError("unknown primitive kind (expected 0 sphere, 1 capsule, 2 cylinder)")
+
+
+@numba.njit(cache=True)
+def _write(out, d, pa, pb, n):
+    out[0] = d
+    out[1] = pa[0]
+    out[2] = pa[1]
+    out[3] = pa[2]
+    out[4] = pb[0]
+    out[5] = pb[1]
+    out[6] = pb[2]
+    out[7] = n[0]
+    out[8] = n[1]
+    out[9] = n[2]
+
+
+# ---------------------------------------------------------------------------------------------
+# closed forms: swept segments, point-cylinder
+# ---------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _seg_seg(p0, p1, q0, q1):
+    """Parameters (s, t) in [0, 1] of the closest points p0 + s (p1-p0), q0 + t (q1-q0).
+
+    Minimises the squared distance with the parameters clamped to the segments. Parallel
+    segments have a continuum of closest pairs: we take the middle of the overlap of their
+    projections, a deterministic and symmetric choice.
+    """
+    d1 = _sub(p1, p0)
+    d2 = _sub(q1, q0)
+    r = _sub(p0, q0)
+    a = _dot(d1, d1)
+    e = _dot(d2, d2)
+    f = _dot(d2, r)
+    if a == 0.0 and e == 0.0:
+        return 0.0, 0.0
+    if a == 0.0:
+        return 0.0, _clamp01(f / e)
+    c = _dot(d1, r)
+    if e == 0.0:
+        return _clamp01(-c / a), 0.0
+    b = _dot(d1, d2)
+    denom = a * e - b * b
+    if denom > _PARALLEL_EPS * a * e:
+        s = _clamp01((b * f - c * e) / denom)
+    else:
+        # projections of q0 and q1 on p's parameter
+        s0 = -c / a
+        s1 = (b - c) / a
+        lo = min(s0, s1)
+        hi = max(s0, s1)
+        if hi < 0.0:
+            s = 0.0
+        elif lo > 1.0:
+            s = 1.0
+        else:
+            s = 0.5 * (max(lo, 0.0) + min(hi, 1.0))
+    t = (b * s + f) / e
+    if t < 0.0:
+        t = 0.0
+        s = _clamp01(-c / a)
+    elif t > 1.0:
+        t = 1.0
+        s = _clamp01((b - c) / a)
+    return s, t
+
+
+@numba.njit(cache=True)
+def _fallback_normal(d1, d2, dc):
+    """Unit normal for swept segments whose cores touch (no closest-point direction).
+
+    Perpendicular to both segments when they cross (the exact depth direction), otherwise
+    perpendicular to the longer one, towards the other centre when possible; oriented so that
+    it points from a's centre to b's centre (``dc``) when that is not ambiguous.
+    """
+    c = _cross(d1, d2)
+    cc = _dot(c, c)
+    if cc > 0.0 and cc > _ZERO_EPS2 * _dot(d1, d1) * _dot(d2, d2) * 1e4:
+        n = _div(c, math.sqrt(cc))
+    else:
+        e = d1 if _dot(d1, d1) >= _dot(d2, d2) else d2
+        ee = _dot(e, e)
+        dd = _dot(dc, dc)
+        if ee > 0.0:
+            pr = _madd(dc, -_dot(dc, e) / ee, e)
+            pp = _dot(pr, pr)
+            if pp > 0.0 and pp > _ZERO_EPS2 * (dd + ee):
+                n = _div(pr, math.sqrt(pp))
+            else:
+                n = _perp(_div(e, math.sqrt(ee)))
+        elif dd > 0.0:
+            n = _div(dc, math.sqrt(dd))
+        else:
+            n = (1.0, 0.0, 0.0)
+    if _dot(n, dc) < 0.0:
+        n = _neg(n)
+    return n
+
+
+@numba.njit(cache=True)
+def _swept_pair(p0, p1, ra, q0, q1, rb):
+    """Segment p0-p1 swept by radius ra vs segment q0-q1 swept by rb: (d, pa, pb, n). Exact."""
+    s, t = _seg_seg(p0, p1, q0, q1)
+    d1 = _sub(p1, p0)
+    d2 = _sub(q1, q0)
+    p = _madd(p0, s, d1)
+    q = _madd(q0, t, d2)
+    diff = _sub(q, p)
+    dd = _dot(diff, diff)
+    r = _sub(p0, q0)
+    scale2 = _dot(d1, d1) + _dot(d2, d2) + _dot(r, r)
+    if dd > 0.0 and dd > _ZERO_EPS2 * scale2:
+        dist = math.sqrt(dd)
+        n = _div(diff, dist)
+    else:
+        # cores touch: the depth is ra + rb along any direction normal to both cores
+        dist = 0.0
+        dc = _sub(_madd(q0, 0.5, d2), _madd(p0, 0.5, d1))
+        n = _fallback_normal(d1, d2, dc)
+        p = _mul(_add(p, q), 0.5)
+        q = p
+    return dist - ra - rb, _madd(p, ra, n), _madd(q, -rb, n), n
+
+
+@numba.njit(cache=True)
+def _point_cylinder(c, p0, u, length, r):
+    """Signed distance (m) from point c to the solid cylinder (p0, axis u, length, radius r).
+
+    Returns (s, q, nu): q the closest surface point, nu the outward unit normal there, with
+    c = q + s * nu (s > 0 outside, s < 0 inside: minus the depth to the nearest face).
+    """
+    w = _sub(c, p0)
+    t = _dot(w, u)
+    rad = _madd(w, -t, u)
+    rad = _madd(rad, -_dot(rad, u), u)  # keep it exactly radial (see _cyl_support)
+    rr = math.sqrt(_dot(rad, rad))
+    er = _div(rad, rr) if rr > 0.0 else _perp(u)
+    if t < 0.0 or t > length or rr > r:
+        tc = min(max(t, 0.0), length)
+        rc = min(rr, r)
+        q = _madd(_madd(p0, tc, u), rc, er)
+        diff = _sub(c, q)
+        dd = _dot(diff, diff)
+        if dd > 0.0 and dd > _ZERO_EPS2 * (_dot(w, w) + length * length + r * r):
+            dist = math.sqrt(dd)
+            return dist, q, _div(diff, dist)
+    # inside or on the surface: the nearest of the three faces (ties: side, bottom, top)
+    d_side = r - rr
+    d_bot = t
+    d_top = length - t
+    if d_side <= d_bot and d_side <= d_top:
+        return -d_side, _madd(_madd(p0, t, u), r, er), er
+    if d_bot <= d_top:
+        return -d_bot, _madd(c, -t, u), _neg(u)
+    return -d_top, _madd(c, d_top, u), u
+
+
+@numba.njit(cache=True)
+def _sphere_cylinder(c, rs, c0, c1, rc):
+    """Sphere (centre c, radius rs) vs cylinder (c0, c1, rc): (d, pa, pb, n). Exact."""
+    u, length = _axis(c0, c1)
+    s, q, nu = _point_cylinder(c, c0, u, length, rc)
+    n = _neg(nu)
+    return s - rs, _madd(c, rs, n), q, n
+
+
+# ---------------------------------------------------------------------------------------------
+# GJK / EPA on core shapes: cylinders (c, unit axis u, half-length hh, radius r), r may be 0
+# ---------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _cyl_support(c, u, hh, r, d):
+    """Support point (m) of the cylinder in direction d."""
+    du = _dot(d, u)
+    dd = _dot(d, d)
+    s = c
+    if du * du > _SUPPORT_EPS2 * dd:
+        s = _madd(s, hh if du > 0.0 else -hh, u)
+    if r > 0.0:
+        rad = _madd(d, -du, u)
+        # second pass: when d is nearly axial, rounding leaves rad a large relative axial part
+        rad = _madd(rad, -_dot(rad, u), u)
+        rr = _dot(rad, rad)
+        if rr > _SUPPORT_EPS2 * dd:
+            s = _madd(s, r / math.sqrt(rr), rad)
+    return s
+
+
+@numba.njit(cache=True)
+def _closest_segment(a, b):
+    """Closest point of segment ab to the origin: (mask, la, lb) with point la a + lb b."""
+    ab = _sub(b, a)
+    den = _dot(ab, ab)
+    t = -_dot(a, ab)
+    if t <= 0.0 or den <= 0.0:
+        return 1, 1.0, 0.0
+    if t >= den:
+        return 2, 0.0, 1.0
+    t = t / den
+    return 3, 1.0 - t, t
+
+
+@numba.njit(cache=True)
+def _closest_triangle(a, b, c):
+    """Closest point of triangle abc to the origin: (mask, la, lb, lc).
+
+    Voronoi-region walk (vertex, edge, then face regions); a degenerate (flat) triangle falls
+    back to the best of its edges.
+    """
+    ab = _sub(b, a)
+    ac = _sub(c, a)
+    d1 = -_dot(ab, a)
+    d2 = -_dot(ac, a)
+    if d1 <= 0.0 and d2 <= 0.0:
+        return 1, 1.0, 0.0, 0.0
+    d3 = -_dot(ab, b)
+    d4 = -_dot(ac, b)
+    if d3 >= 0.0 and d4 <= d3:
+        return 2, 0.0, 1.0, 0.0
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        den = d1 - d3
+        t = d1 / den if den > 0.0 else 0.0
+        return 3, 1.0 - t, t, 0.0
+    d5 = -_dot(ab, c)
+    d6 = -_dot(ac, c)
+    if d6 >= 0.0 and d5 <= d6:
+        return 4, 0.0, 0.0, 1.0
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        den = d2 - d6
+        t = d2 / den if den > 0.0 else 0.0
+        return 5, 1.0 - t, 0.0, t
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+        den = (d4 - d3) + (d5 - d6)
+        t = (d4 - d3) / den if den > 0.0 else 0.0
+        return 6, 0.0, 1.0 - t, t
+    den = va + vb + vc  # = |ab x ac|^2
+    if den > _ZERO_EPS2 * 1e4 * _dot(ab, ab) * _dot(ac, ac) and den > 0.0:
+        v = vb / den
+        w = vc / den
+        return 7, 1.0 - v - w, v, w
+    # flat triangle: best edge
+    m1, l1a, l1b = _closest_segment(a, b)
+    m2, l2a, l2c = _closest_segment(a, c)
+    m3, l3b, l3c = _closest_segment(b, c)
+    p1 = _add(_mul(a, l1a), _mul(b, l1b))
+    p2 = _add(_mul(a, l2a), _mul(c, l2c))
+    p3 = _add(_mul(b, l3b), _mul(c, l3c))
+    e1 = _dot(p1, p1)
+    e2 = _dot(p2, p2)
+    e3 = _dot(p3, p3)
+    if e1 <= e2 and e1 <= e3:
+        return _remap(m1, 0, 1, 2), l1a, l1b, 0.0
+    if e2 <= e3:
+        return _remap(m2, 0, 2, 1), l2a, 0.0, l2c
+    return _remap(m3, 1, 2, 0), 0.0, l3b, l3c
+
+
+@numba.njit(cache=True)
+def _remap(m, i0, i1, i2):
+    """Move bits 0, 1, 2 of mask m to bits i0, i1, i2."""
+    out = 0
+    if m & 1:
+        out |= 1 << i0
+    if m & 2:
+        out |= 1 << i1
+    if m & 4:
+        out |= 1 << i2
+    return out
+
+
+@numba.njit(cache=True)
+def _tetra_face(p, q, r, o, degenerate):
+    """Is the origin outside face pqr (opposite vertex o)? and the face's closest point."""
+    nrm = _cross(_sub(q, p), _sub(r, p))
+    sp = -_dot(p, nrm)
+    so = _dot(_sub(o, p), nrm)
+    if not degenerate and sp * so >= 0.0:
+        return False, 0, 0.0, 0.0, 0.0, _INF
+    m, lp, lq, lr = _closest_triangle(p, q, r)
+    x = _add(_add(_mul(p, lp), _mul(q, lq)), _mul(r, lr))
+    return True, m, lp, lq, lr, _dot(x, x)
+
+
+@numba.njit(cache=True)
+def _closest_tetra(a, b, c, d):
+    """Closest point of tetrahedron abcd to the origin: (mask, la, lb, lc, ld).
+
+    mask 15 means the origin is inside. A flat tetrahedron is treated as its four faces.
+    """
+    ab = _sub(b, a)
+    ac = _sub(c, a)
+    ad = _sub(d, a)
+    vol = _dot(ab, _cross(ac, ad))
+    lens = math.sqrt(_dot(ab, ab) * _dot(ac, ac) * _dot(ad, ad))
+    degenerate = not (abs(vol) > 1e-12 * lens)
+    best = _INF
+    mask = 15
+    w = (0.25, 0.25, 0.25, 0.25)
+    ok, m, x, y, z, e = _tetra_face(a, b, c, d, degenerate)
+    if ok and e < best:
+        best = e
+        mask = _remap(m, 0, 1, 2)
+        w = (x, y, z, 0.0)
+    ok, m, x, y, z, e = _tetra_face(a, c, d, b, degenerate)
+    if ok and e < best:
+        best = e
+        mask = _remap(m, 0, 2, 3)
+        w = (x, 0.0, y, z)
+    ok, m, x, y, z, e = _tetra_face(a, d, b, c, degenerate)
+    if ok and e < best:
+        best = e
+        mask = _remap(m, 0, 3, 1)
+        w = (x, z, 0.0, y)
+    ok, m, x, y, z, e = _tetra_face(b, d, c, a, degenerate)
+    if ok and e < best:
+        best = e
+        mask = _remap(m, 1, 3, 2)
+        w = (0.0, x, z, y)
+    return mask, w[0], w[1], w[2], w[3]
+
+
+@numba.njit(cache=True)
+def _get3(buf, i):
+    return (buf[i], buf[i + 1], buf[i + 2])
+
+
+@numba.njit(cache=True)
+def _set3(buf, i, v):
+    buf[i] = v[0]
+    buf[i + 1] = v[1]
+    buf[i + 2] = v[2]
+
+
+@numba.njit(cache=True)
+def _pair_scale(ca, hha, ra, cb, hhb, rb):
+    """Size S (m) of the pair: a bound on |x| over the Minkowski difference a - b."""
+    dc = _sub(ca, cb)
+    return math.sqrt(_dot(dc, dc)) + math.sqrt(hha * hha + ra * ra) + math.sqrt(hhb * hhb + rb * rb)
+
+
+# GJK simplex buffer layout: points w_i of a - b at 3i, support points on a at 12 + 3i,
+# barycentric weights at 24 + i.
+@numba.njit(cache=True)
+def _simplex_point(buf, n, off):
+    x = 0.0
+    y = 0.0
+    z = 0.0
+    for i in range(n):
+        lam = buf[24 + i]
+        x += lam * buf[off + 3 * i]
+        y += lam * buf[off + 3 * i + 1]
+        z += lam * buf[off + 3 * i + 2]
+    return (x, y, z)
+
+
+@numba.njit(cache=True)
+def _gjk_reduce(buf, n):
+    """Replace the simplex by the smallest sub-simplex holding its point closest to the origin.
+
+    Writes the barycentric weights; returns the new size (4: the origin is inside).
+    """
+    w0 = _get3(buf, 0)
+    if n == 1:
+        buf[24] = 1.0
+        return 1
+    w1 = _get3(buf, 3)
+    if n == 2:
+        mask, l0, l1 = _closest_segment(w0, w1)
+        l2 = 0.0
+        l3 = 0.0
+    elif n == 3:
+        mask, l0, l1, l2 = _closest_triangle(w0, w1, _get3(buf, 6))
+        l3 = 0.0
+    else:
+        mask, l0, l1, l2, l3 = _closest_tetra(w0, w1, _get3(buf, 6), _get3(buf, 9))
+        if mask == 15:
+            return 4
+    lam = (l0, l1, l2, l3)
+    m = 0
+    for i in range(n):
+        if mask & (1 << i):
+            if m != i:
+                for k in range(3):
+                    buf[3 * m + k] = buf[3 * i + k]
+                    buf[12 + 3 * m + k] = buf[12 + 3 * i + k]
+            buf[24 + m] = lam[i]
+            m += 1
+    return m
+
+
+@numba.njit(cache=True)
+def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
+    """Signed distance between core cylinders a and b (radius 0 = segment).
+
+    ``seed_a``/``seed_b`` are points inside a and b (their axes' closest points), a good first
+    guess. Returns (d, pa, pb, n) with pb - pa = d n.
+    """
+    buf = numba.carray(_stack_f64(_GJK_BUF), (_GJK_BUF,))
+    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+    tol = GJK_TOL * scale
+    touch = 1e-13 * scale
+    dc = _sub(cb, ca)
+    w = _sub(seed_a, seed_b)
+    sa = seed_a
+    if _dot(w, w) <= touch * touch:
+        # the seed is the origin itself: start from a support point instead (a boundary point)
+        d0 = dc if _dot(dc, dc) > 0.0 else (1.0, 0.0, 0.0)
+        sa = _cyl_support(ca, ua, hha, ra, d0)
+        w = _sub(sa, _cyl_support(cb, ub, hhb, rb, _neg(d0)))
+    _set3(buf, 0, w)
+    _set3(buf, 12, sa)
+    buf[24] = 1.0
+    n = 1
+    v = w
+    overlap = False
+    for _ in range(GJK_MAX_ITER):
+        vv = _dot(v, v)
+        if vv <= touch * touch:
+            overlap = True
+            break
+        sa = _cyl_support(ca, ua, hha, ra, _neg(v))
+        w = _sub(sa, _cyl_support(cb, ub, hhb, rb, v))
+        # duality gap |v|^2 - v.w = |v| (upper - lower bound of the distance)
+        if vv - _dot(v, w) <= tol * math.sqrt(vv):
+            break
+        _set3(buf, 3 * n, w)
+        _set3(buf, 12 + 3 * n, sa)
+        n = _gjk_reduce(buf, n + 1)
+        if n == 4:
+            overlap = True
+            break
+        v_new = _simplex_point(buf, n, 0)
+        progress = _dot(v_new, v_new) < vv
+        v = v_new
+        if not progress:  # rounding floor reached
+            break
+    if overlap:
+        return _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, dc)
+    pa = _simplex_point(buf, n, 12)
+    dist = math.sqrt(_dot(v, v))
+    return dist, pa, _sub(pa, v), _div(_neg(v), dist)
+
+
+@numba.njit(cache=True)
+def _epa_face(vw, fn, fd, fi, alive, slot, i, j, k):
+    a = (vw[i, 0], vw[i, 1], vw[i, 2])
+    b = (vw[j, 0], vw[j, 1], vw[j, 2])
+    c = (vw[k, 0], vw[k, 1], vw[k, 2])
+    nrm = _cross(_sub(b, a), _sub(c, a))
+    ln = math.sqrt(_dot(nrm, nrm))
+    fi[slot, 0] = i
+    fi[slot, 1] = j
+    fi[slot, 2] = k
+    alive[slot] = 1
+    if ln > 0.0:
+        nrm = _div(nrm, ln)
+        fd[slot] = _dot(nrm, a)
+    else:
+        fd[slot] = _INF  # zero-area face: never expanded
+    fn[slot, 0] = nrm[0]
+    fn[slot, 1] = nrm[1]
+    fn[slot, 2] = nrm[2]
+
+
+@numba.njit(cache=True)
+def _orient(n, dc):
+    return _neg(n) if _dot(n, dc) < 0.0 else n
+
+
+@numba.njit(cache=True)
+def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
+    """Penetration depth of overlapping core cylinders, from the GJK simplex holding 0.
+
+    Expands a polytope inside a - b towards its boundary point nearest the origin. Returns
+    (d, pa, pb, n), d <= 0 minus the overlap of the supports along n (an upper bound of the
+    depth, within EPA_TOL * S of it when converged).
+    """
+    vw = numba.carray(_stack_f64(_EPA_VBUF), (EPA_MAX_VERTS, 3))
+    va = numba.carray(_stack_f64(_EPA_VBUF), (EPA_MAX_VERTS, 3))
+    fn = numba.carray(_stack_f64(_EPA_FBUF), (_EPA_MAX_FACES, 3))
+    fd = numba.carray(_stack_f64(_EPA_MAX_FACES), (_EPA_MAX_FACES,))
+    fi = numba.carray(_stack_i64(_EPA_FBUF), (_EPA_MAX_FACES, 3))
+    alive = numba.carray(_stack_i64(_EPA_MAX_FACES), (_EPA_MAX_FACES,))
+    ed = numba.carray(_stack_i64(_EPA_EBUF), (_EPA_MAX_EDGES, 2))
+    eps = 1e-12 * scale
+    for i in range(ns):
+        for k in range(3):
+            vw[i, k] = sbuf[3 * i + k]
+            va[i, k] = sbuf[12 + 3 * i + k]
+    nv = ns
+    # witnesses if a - b turns out flat (touching without depth)
+    pa_flat = _simplex_point(sbuf, ns, 12) if ns < 4 else ca
+    flat_n = (1.0, 0.0, 0.0)
+
+    # -- blow the simplex up to a tetrahedron holding the origin
+    if nv == 1:
+        w0 = (vw[0, 0], vw[0, 1], vw[0, 2])
+        for k in range(6):
+            d = (0.0, 0.0, 0.0)
+            if k == 0:
+                d = (1.0, 0.0, 0.0)
+            elif k == 1:
+                d = (-1.0, 0.0, 0.0)
+            elif k == 2:
+                d = (0.0, 1.0, 0.0)
+            elif k == 3:
+                d = (0.0, -1.0, 0.0)
+            elif k == 4:
+                d = (0.0, 0.0, 1.0)
+            else:
+                d = (0.0, 0.0, -1.0)
+            sa = _cyl_support(ca, ua, hha, ra, d)
+            w = _sub(sa, _cyl_support(cb, ub, hhb, rb, _neg(d)))
+            e = _sub(w, w0)
+            if _dot(e, e) > eps * eps:
+                _set3(vw[1], 0, w)
+                _set3(va[1], 0, sa)
+                nv = 2
+                break
+    if nv == 2:
+        w0 = (vw[0, 0], vw[0, 1], vw[0, 2])
+        e = _sub((vw[1, 0], vw[1, 1], vw[1, 2]), w0)
+        e = _div(e, math.sqrt(_dot(e, e)))
+        p1 = _perp(e)
+        p2 = _cross(e, p1)
+        flat_n = p1
+        for k in range(4):
+            d = p1 if k == 0 else (_neg(p1) if k == 1 else (p2 if k == 2 else _neg(p2)))
+            sa = _cyl_support(ca, ua, hha, ra, d)
+            w = _sub(sa, _cyl_support(cb, ub, hhb, rb, _neg(d)))
+            x = _sub(w, w0)
+            x = _madd(x, -_dot(x, e), e)
+            if _dot(x, x) > eps * eps:
+                _set3(vw[2], 0, w)
+                _set3(va[2], 0, sa)
+                nv = 3
+                break
+    if nv == 3:
+        w0 = (vw[0, 0], vw[0, 1], vw[0, 2])
+        nrm = _cross(
+            _sub((vw[1, 0], vw[1, 1], vw[1, 2]), w0), _sub((vw[2, 0], vw[2, 1], vw[2, 2]), w0)
+        )
+        nrm = _div(nrm, math.sqrt(_dot(nrm, nrm)))
+        flat_n = nrm
+        sp = _cyl_support(ca, ua, hha, ra, nrm)
+        wp = _sub(sp, _cyl_support(cb, ub, hhb, rb, _neg(nrm)))
+        sm = _cyl_support(ca, ua, hha, ra, _neg(nrm))
+        wm = _sub(sm, _cyl_support(cb, ub, hhb, rb, nrm))
+        hp = _dot(nrm, _sub(wp, w0))
+        hm = -_dot(nrm, _sub(wm, w0))
+        if hp > eps or hm > eps:
+            if hp >= hm:
+                _set3(vw[3], 0, wp)
+                _set3(va[3], 0, sp)
+            else:
+                _set3(vw[3], 0, wm)
+                _set3(va[3], 0, sm)
+            nv = 4
+    if nv < 4:
+        # a - b is flat (or thinner): the origin lies on it, touching with zero depth
+        n = _orient(flat_n, dc)
+        return 0.0, pa_flat, pa_flat, n
+
+    # -- initial faces, oriented outwards (away from the opposite vertex)
+    for f in range(4):
+        if f == 0:
+            i, j, k, o = 0, 1, 2, 3
+        elif f == 1:
+            i, j, k, o = 0, 3, 1, 2
+        elif f == 2:
+            i, j, k, o = 0, 2, 3, 1
+        else:
+            i, j, k, o = 1, 3, 2, 0
+        a = (vw[i, 0], vw[i, 1], vw[i, 2])
+        nrm = _cross(
+            _sub((vw[j, 0], vw[j, 1], vw[j, 2]), a), _sub((vw[k, 0], vw[k, 1], vw[k, 2]), a)
+        )
+        if _dot(nrm, _sub((vw[o, 0], vw[o, 1], vw[o, 2]), a)) > 0.0:
+            j, k = k, j
+        _epa_face(vw, fn, fd, fi, alive, f, i, j, k)
+    nf = 4
+
+    tol = EPA_TOL * scale
+    best_up = _INF
+    bi = 0
+    bj = 0
+    bk = 0
+    bn = (1.0, 0.0, 0.0)
+    bha = 0.0
+    bhb = 0.0
+    for _ in range(EPA_MAX_VERTS):
+        f = -1
+        fmin = _INF
+        for q in range(nf):
+            if alive[q] == 1 and fd[q] < fmin:
+                fmin = fd[q]
+                f = q
+        if f < 0:
+            break
+        nrm = (fn[f, 0], fn[f, 1], fn[f, 2])
+        sa = _cyl_support(ca, ua, hha, ra, nrm)
+        sb = _cyl_support(cb, ub, hhb, rb, _neg(nrm))
+        w = _sub(sa, sb)
+        up = _dot(nrm, w)
+        if up < best_up:
+            best_up = up
+            bi = fi[f, 0]
+            bj = fi[f, 1]
+            bk = fi[f, 2]
+            bn = nrm
+            bha = _dot(nrm, sa)
+            bhb = _dot(nrm, sb)
+        if up - fmin <= tol or nv >= EPA_MAX_VERTS:
+            break
+        new = nv
+        _set3(vw[new], 0, w)
+        _set3(va[new], 0, sa)
+        nv += 1
+        # remove the faces seen from w; their boundary (the horizon) is kept in ed
+        ne = 0
+        overflow = False
+        for q in range(nf):
+            if alive[q] == 1:
+                p = (vw[fi[q, 0], 0], vw[fi[q, 0], 1], vw[fi[q, 0], 2])
+                if (
+                    fn[q, 0] * (w[0] - p[0]) + fn[q, 1] * (w[1] - p[1]) + fn[q, 2] * (w[2] - p[2])
+                    > eps
+                ):
+                    alive[q] = 0
+                    for m in range(3):
+                        ea = fi[q, m]
+                        eb = fi[q, (m + 1) % 3]
+                        found = -1
+                        for x in range(ne):
+                            if ed[x, 0] == eb and ed[x, 1] == ea:
+                                found = x
+                                break
+                        if found >= 0:
+                            ne -= 1
+                            ed[found, 0] = ed[ne, 0]
+                            ed[found, 1] = ed[ne, 1]
+                        elif ne < _EPA_MAX_EDGES:
+                            ed[ne, 0] = ea
+                            ed[ne, 1] = eb
+                            ne += 1
+                        else:
+                            overflow = True
+        if ne == 0 or overflow:
+            break
+        slot = 0
+        for x in range(ne):
+            while slot < nf and alive[slot] == 1:
+                slot += 1
+            if slot >= _EPA_MAX_FACES:
+                overflow = True
+                break
+            _epa_face(vw, fn, fd, fi, alive, slot, ed[x, 0], ed[x, 1], new)
+            if slot == nf:
+                nf += 1
+        if overflow:
+            break
+
+    if best_up == _INF:
+        n = _orient(flat_n, dc)
+        return 0.0, pa_flat, pa_flat, n
+    # witnesses: origin projected on the best face, moved onto each body's support plane
+    a = (vw[bi, 0], vw[bi, 1], vw[bi, 2])
+    b = (vw[bj, 0], vw[bj, 1], vw[bj, 2])
+    c = (vw[bk, 0], vw[bk, 1], vw[bk, 2])
+    _, l0, l1, l2 = _closest_triangle(a, b, c)
+    pa = _add(
+        _add(
+            _mul((va[bi, 0], va[bi, 1], va[bi, 2]), l0), _mul((va[bj, 0], va[bj, 1], va[bj, 2]), l1)
+        ),
+        _mul((va[bk, 0], va[bk, 1], va[bk, 2]), l2),
+    )
+    z = _add(_add(_mul(a, l0), _mul(b, l1)), _mul(c, l2))
+    pb = _sub(pa, z)
+    pa = _madd(pa, bha - _dot(bn, pa), bn)
+    pb = _madd(pb, bhb - _dot(bn, pb), bn)
+    return -best_up, pa, pb, bn
+
+
+# ---------------------------------------------------------------------------------------------
+# pair types
+# ---------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _swept_cylinder(s0, s1, rs, c0, c1, rc):
+    """Swept segment (s0, s1, rs) vs cylinder (c0, c1, rc > 0): (d, pa, pb, n)."""
+    if s0[0] == s1[0] and s0[1] == s1[1] and s0[2] == s1[2]:
+        return _sphere_cylinder(s0, rs, c0, c1, rc)
+    ua, la = _axis(s0, s1)
+    ub, lb = _axis(c0, c1)
+    s, t = _seg_seg(s0, s1, c0, c1)
+    seed_a = _madd(s0, s, _sub(s1, s0))
+    seed_b = _madd(c0, t, _sub(c1, c0))
+    d, pa, pb, n = _gjk_epa(
+        _mul(_add(s0, s1), 0.5),
+        ua,
+        0.5 * la,
+        0.0,
+        _mul(_add(c0, c1), 0.5),
+        ub,
+        0.5 * lb,
+        rc,
+        seed_a,
+        seed_b,
+    )
+    return d - rs, _madd(pa, rs, n), pb, n
+
+
+@numba.njit(cache=True)
+def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
+    """Cylinder (a0, a1, ra > 0) vs cylinder (b0, b1, rb > 0): (d, pa, pb, n)."""
+    ua, la = _axis(a0, a1)
+    ub, lb = _axis(b0, b1)
+    s, t = _seg_seg(a0, a1, b0, b1)
+    seed_a = _madd(a0, s, _sub(a1, a0))
+    seed_b = _madd(b0, t, _sub(b1, b0))
+    return _gjk_epa(
+        _mul(_add(a0, a1), 0.5),
+        ua,
+        0.5 * la,
+        ra,
+        _mul(_add(b0, b1), 0.5),
+        ub,
+        0.5 * lb,
+        rb,
+        seed_a,
+        seed_b,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# public kernels
+# ---------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def prim_distance(a, b, out):
+    """Signed distance (m) between packed primitives ``a`` and ``b``; fills ``out[:10]``.
+
+    ``a``, ``b``: float64 rows ``[kind, x0, y0, z0, x1, y1, z1, radius]`` (metres).
+    ``out`` receives ``[d, pa(3), pb(3), n(3)]``: the signed distance, the critical points on
+    ``a`` and ``b`` and the unit normal from ``a`` to ``b``, with ``pb - pa = d n``. Returns d.
+    Allocation-free; callable from other njit code with row views (``prims[i]``, ``out[k]``).
+    """
+    ka, a0, a1, ra = _row_parts(a)
+    kb, b0, b1, rb = _row_parts(b)
+    # a cylinder of radius 0 is its axis segment: handled as a swept segment of radius 0
+    cyl_a = ka == CYLINDER and ra > 0.0
+    cyl_b = kb == CYLINDER and rb > 0.0
+    if cyl_a and cyl_b:
+        d, pa, pb, n = _cylinder_cylinder(a0, a1, ra, b0, b1, rb)
+    elif cyl_b:
+        d, pa, pb, n = _swept_cylinder(a0, a1, ra, b0, b1, rb)
+    elif cyl_a:
+        d, pb, pa, n = _swept_cylinder(b0, b1, rb, a0, a1, ra)
+        n = _neg(n)
+    else:
+        d, pa, pb, n = _swept_pair(a0, a1, ra, b0, b1, rb)
+    _write(out, d, pa, pb, n)
+    return d
+
+
+@numba.njit(cache=True)
+def _bounding_sphere(row):
+    kind, p0, p1, r = _row_parts(row)
+    h = _sub(p1, p0)
+    half = 0.5 * math.sqrt(_dot(h, h))
+    c = _madd(p0, 0.5, h)
+    if kind == CYLINDER:
+        return c, math.sqrt(half * half + r * r)
+    return c, half + r
+
+
+@numba.njit(cache=True)
+def bound_distance(a, b):
+    """Cheap lower bound (m) of the signed distance of packed rows a, b (bounding spheres).
+
+    ``prim_distance(a, b) >= bound_distance(a, b)`` (for overlapping cylinder pairs up to the
+    EPA tolerance), so a pair whose bound exceeds a threshold can be skipped.
+    """
+    ca, rra = _bounding_sphere(a)
+    cb, rrb = _bounding_sphere(b)
+    dc = _sub(cb, ca)
+    return math.sqrt(_dot(dc, dc)) - rra - rrb
+
+
+@numba.njit(cache=True)
+def batch_distance(prims_a, prims_b, pairs, out):
+    """All pairs of one configuration: ``out[k] = prim_distance(prims_a[i], prims_b[j])``.
+
+    ``prims_a`` (m, 8), ``prims_b`` (k, 8) packed rows (m); ``pairs`` int64 (p, 2) with
+    ``(i, j)`` per row; ``out`` float64 (p, 10) receives the result rows.
+    """
+    for k in range(pairs.shape[0]):
+        prim_distance(prims_a[pairs[k, 0]], prims_b[pairs[k, 1]], out[k])

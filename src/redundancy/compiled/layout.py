@@ -1,0 +1,87 @@
+"""Index layout shared by the compiled control step and the Python that feeds it.
+
+Everything a step needs travels in a few flat float64 arrays (few arguments keep
+numba's dispatch cheap): ``prm`` (task and solver parameters), ``ws`` (scratch),
+``out`` (joint rates, diagnostics, active constraints). This module only names the
+indices; :mod:`redundancy.controller` fills the arrays.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+
+# --- prm: scalars, then blocks of n
+P_WP = 0  # 3 diagonal position weights (1/m^2 scaled so that J^T W J is in rad^-2... see docs)
+P_WO = 3  # 3 diagonal orientation weights
+P_KP = 6  # position gain K_pP (1/s)
+P_KO = 7  # orientation gain K_pO (1/s)
+P_EFORM = 8  # orientation error form (0: k sin(phi), 1: k phi)
+P_DMODE = 9  # damping: 0 fixed, 1 variable (SVD), 2 variable (Gerschgorin bound)
+P_DGAIN = 10  # variable damping gain c: w = c / sigma_min
+P_DMIN = 11  # variable damping floor
+P_DMAX = 12  # variable damping ceiling
+P_LCHAR = 13  # characteristic length (m)
+P_COND = 14  # 1: compute condition numbers every step
+P_OMODE = 15  # obstacle weight: 0 fixed, 1 scheduled with depth into the SOI
+P_OW = 16  # obstacle weight W_c (1/m^2)
+P_OK = 17  # obstacle gain (1/s)
+P_SON = 18  # self-collision avoidance on
+P_SMARGIN = 19  # self-collision influence distance (m)
+P_SW = 20  # self-collision weight (1/m^2)
+P_SK = 21  # self-collision gain (1/s)
+P_SMODE = 22  # self weight: 0 fixed, 1 scheduled
+P_JK = 23  # joint-limit gain (1/s)
+P_OON = 24  # obstacle avoidance on
+P_POSON = 25  # position task on
+P_ORION = 26  # orientation task on
+P_SCALARS = 32
+# blocks of n after the scalars
+B_WV, B_JLO, B_JHI, B_JBETA, B_JW = 0, 1, 2, 3, 4
+N_BLOCKS = 5
+
+# --- obstacle rows: real primitive, SOI primitive, velocity, enabled
+O_REAL, O_SOI, O_VEL, O_ON = 0, 8, 16, 19
+OBST = 20
+
+# --- out: qd (n) | diag (DIAG) | crit (cmax, CRIT)
+D_STATUS = 0  # 0 ok, 1 A not positive definite, 2 non-finite result, 3 non-finite q
+D_EP = 1  # position error (3), m
+D_EO = 4  # orientation error (3), rad
+D_EPN = 7
+D_EON = 8
+D_COND = 9  # condition number of [J_P; J_O] (SI units)
+D_CONDS = 10  # same with J_P divided by the characteristic length
+D_WV = 11  # largest diagonal entry of W_v
+D_DOBS = 12  # smallest arm-obstacle distance to the obstacle itself (m)
+D_DSELF = 13  # smallest self distance among the checked pairs (m)
+D_NACT = 14
+D_QDN = 15  # 2-norm of q_dot (rad/s)
+D_PD = 16  # desired position (3)
+D_RD = 19  # desired rotation (9, row-major)
+D_P = 28  # actual position (3)
+D_SMIN = 31  # sigma_min of the scaled main-task Jacobian (when computed)
+D_NJL = 32
+D_NOB = 33
+D_NSE = 34
+D_PEN = 35  # 1 when the arm penetrates an obstacle or itself this step
+DIAG = 36
+# crit rows: kind, i, j, h, weight, pa(3), pb(3); joint rows: kind, joint, -1, depth, w, q_i
+C_JL, C_OBST, C_SELF = 0, 1, 2
+CRIT = 11
+
+
+@nb.njit(cache=True)
+def crit_capacity(n, m, o, k):
+    """Most constraints one step can activate: joints, body-obstacle pairs, self pairs."""
+    return n + m * o + k
+
+
+@nb.njit(cache=True)
+def ws_size(n, m):
+    """Scratch floats a step needs for n joints and m bodies."""
+    return 16 * (n + 1) + 16 + 6 * n + 6 * n + n * n + 3 * n + 36 + 6 + 10 + 24 + 6 * n + 8 * m + 8
+
+
+def out_size(n: int, m: int, o: int, k: int) -> int:
+    """Length of the ``out`` array."""
+    return n + DIAG + CRIT * crit_capacity(n, m, o, k)

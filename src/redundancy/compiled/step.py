@@ -1,0 +1,371 @@
+"""One configuration-control step, compiled: eqs. (3.3.7)-(3.3.15) in a single call.
+
+    q_dot = A^-1 b
+    A = J_P^T W_P J_P + J_O^T W_O J_O + sum_c w_c J_c^T J_c + W_v
+    b = J_P^T W_P (v_d + K_P e_P) + J_O^T W_O (omega_d + K_O e_O) + sum_c w_c J_c^T zdot_c
+
+The additional tasks (rows J_c, reference rates zdot_c, weights w_c) are:
+
+* joint-limit avoidance, J_c = e_i^T (Sec. 3.3.3), weight scheduled in the buffer zone;
+* obstacle avoidance, J_c = -u^T J(p_c) (eq. 3.3.15), zdot_c = K_c depth - u^T v_obstacle;
+* self-collision avoidance, J_c = -u^T (J(p_a) - J(p_b)), zdot_c = K_s depth.
+
+The plain-numpy twin of this kernel is :mod:`redundancy.reference.step` (task objects and
+:func:`redundancy.solver.solve`); the tests hold both to 1e-12. Nothing here allocates.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from . import layout as L
+from .distance import bound_distance, prim_distance
+from .kinematics import axes_origins_into, ee_jacobian_into, frames_into
+from .linalg import cholesky_solve, gerschgorin_lower, gram_into, sym_eigvals
+from .pose import desired_into, orientation_error_into
+
+
+@nb.njit(cache=True, inline="always")
+def smoothstep(x):
+    """0 for x <= 0, 1 for x >= 1, 3x^2 - 2x^3 between: a C^1 activation."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+@nb.njit(cache=True, inline="always")
+def _add_row(A, b, r, w, z, n):
+    """A += w r r^T, b += w r z (one scalar additional task)."""
+    for i in range(n):
+        wi = w * r[i]
+        b[i] += wi * z
+        for j in range(n):
+            A[i, j] += wi * r[j]
+
+
+@nb.njit(cache=True, inline="always")
+def _crit(crit, c, kind, i, j, h, w, pa, pb):
+    row = crit[c]
+    row[0] = kind
+    row[1] = i
+    row[2] = j
+    row[3] = h
+    row[4] = w
+    for k in range(3):
+        row[5 + k] = pa[k]
+        row[8 + k] = pb[k]
+
+
+@nb.njit(cache=True, inline="always")
+def _point_row(Z, O, link, p, u, sign, r):
+    """r += sign * (-u^T J(p)) for a point p fixed to ``link`` (eq. 3.3.14-3.3.15)."""
+    for k in range(link):
+        dx = p[0] - O[k, 0]
+        dy = p[1] - O[k, 1]
+        dz = p[2] - O[k, 2]
+        jx = Z[k, 1] * dz - Z[k, 2] * dy
+        jy = Z[k, 2] * dx - Z[k, 0] * dz
+        jz = Z[k, 0] * dy - Z[k, 1] * dx
+        r[k] -= sign * (u[0] * jx + u[1] * jy + u[2] * jz)
+
+
+@nb.njit(cache=True)
+def step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
+    """Compute q_dot at joint angles ``q`` (rad) and time ``t`` (s) into ``out``.
+
+    Args:
+        P, axes: the chain (see :mod:`redundancy.compiled.kinematics`).
+        bodies: (m, 9) arm primitives in link frames ``[link, kind, p0, p1, r]``.
+        pairs: (k, 2) int64 self-collision pairs of body indices.
+        path: (K, SEG) desired-pose segments (:mod:`redundancy.compiled.pose`).
+        obst: (o, OBST) obstacles: real primitive, SOI primitive, velocity (m/s), enabled.
+        prm: parameters, layout in :mod:`redundancy.compiled.layout`.
+        ws: scratch of ``layout.ws_size(n, m)`` floats.
+        out: ``[q_dot (n) | diag (DIAG) | crit (cmax, CRIT)]``.
+    Returns:
+        the status code (also in ``diag[D_STATUS]``).
+    """
+    n = axes.shape[0]
+    m = bodies.shape[0]
+    no = obst.shape[0]
+    npair = pairs.shape[0]
+    # --- views into the scratch
+    o_ = 0
+    F = ws[o_ : o_ + 16 * (n + 1)].reshape((n + 1, 4, 4))
+    o_ += 16 * (n + 1)
+    M = ws[o_ : o_ + 16].reshape((4, 4))
+    o_ += 16
+    J = ws[o_ : o_ + 6 * n].reshape((6, n))
+    o_ += 6 * n
+    Z = ws[o_ : o_ + 3 * n].reshape((n, 3))
+    o_ += 3 * n
+    O = ws[o_ : o_ + 3 * n].reshape((n, 3))
+    o_ += 3 * n
+    A = ws[o_ : o_ + n * n].reshape((n, n))
+    o_ += n * n
+    b = ws[o_ : o_ + n]
+    o_ += n
+    r = ws[o_ : o_ + n]
+    o_ += n
+    x = ws[o_ : o_ + n]
+    o_ += n
+    S = ws[o_ : o_ + 36].reshape((6, 6))
+    o_ += 36
+    ev = ws[o_ : o_ + 6]
+    o_ += 6
+    dres = ws[o_ : o_ + 10]
+    o_ += 10
+    vd = ws[o_ : o_ + 3]
+    wd = ws[o_ + 3 : o_ + 6]
+    xr = ws[o_ + 6 : o_ + 12]
+    eo = ws[o_ + 12 : o_ + 15]
+    o_ += 24
+    o_ += 6 * n
+    W = ws[o_ : o_ + 8 * m].reshape((max(m, 0), 8))
+    o_ += 8 * m
+    qd = out[:n]
+    diag = out[n : n + L.DIAG]
+    cmax = L.crit_capacity(n, m, no, npair)
+    crit = out[n + L.DIAG : n + L.DIAG + L.CRIT * cmax].reshape((cmax, L.CRIT))
+    pd = diag[L.D_PD : L.D_PD + 3]
+    Rd = diag[L.D_RD : L.D_RD + 9].reshape((3, 3))
+    blk = prm[L.P_SCALARS :]
+
+    for i in range(n):
+        if not np.isfinite(q[i]):
+            diag[L.D_STATUS] = 3
+            for k in range(n):
+                qd[k] = np.nan
+            return 3
+    # --- kinematics
+    frames_into(P, axes, q, F, M)
+    axes_origins_into(F, axes, Z, O)
+    pe = F[n, :3, 3]
+    ee_jacobian_into(Z, O, pe, J)
+
+    # --- main task: errors and reference rates (eqs. 3.3.4, 3.3.6, 3.3.10, 3.3.11)
+    desired_into(path, t, pd, Rd, vd, wd)
+    orientation_error_into(F[n, :3, :3], Rd, int(prm[L.P_EFORM]), eo)
+    kp = prm[L.P_KP]
+    ko = prm[L.P_KO]
+    epn = 0.0
+    eon = 0.0
+    for i in range(3):
+        ep = pd[i] - pe[i]
+        diag[L.D_EP + i] = ep
+        diag[L.D_EO + i] = eo[i]
+        diag[L.D_P + i] = pe[i]
+        epn += ep * ep
+        eon += eo[i] * eo[i]
+        xr[i] = vd[i] + kp * ep
+        xr[3 + i] = wd[i] + ko * eo[i]
+    diag[L.D_EPN] = np.sqrt(epn)
+    diag[L.D_EON] = np.sqrt(eon)
+
+    # A = J^T W J + ..., b = J^T W x_r (W diagonal)
+    for i in range(n):
+        b[i] = 0.0
+        for j in range(n):
+            A[i, j] = 0.0
+    row0 = 0 if prm[L.P_POSON] > 0.0 else 3
+    row1 = 6 if prm[L.P_ORION] > 0.0 else 3
+    for k in range(row0, row1):
+        w = prm[L.P_WP + k]  # P_WO follows P_WP: indices 0..5
+        if w == 0.0:
+            continue
+        for i in range(n):
+            wi = w * J[k, i]
+            b[i] += wi * xr[k]
+            for j in range(i, n):
+                A[i, j] += wi * J[k, j]
+    for i in range(n):
+        for j in range(i):
+            A[i, j] = A[j, i]
+
+    # --- singularity robustness W_v (fixed, or ~ 1 / sigma_min of the scaled Jacobian)
+    dmode = int(prm[L.P_DMODE])
+    lchar = prm[L.P_LCHAR]
+    diag[L.D_SMIN] = np.nan
+    wv_scalar = 0.0
+    if dmode != 0:
+        gram_into(J, 6, lchar, S)
+        if dmode == 1:
+            sym_eigvals(S, ev)
+            lam = ev[0]
+        else:
+            lam = gerschgorin_lower(S)
+        smin = np.sqrt(lam) if lam > 0.0 else 0.0
+        diag[L.D_SMIN] = smin
+        c = prm[L.P_DGAIN]
+        wv_scalar = prm[L.P_DMAX] if smin * prm[L.P_DMAX] <= c else c / smin
+        if wv_scalar < prm[L.P_DMIN]:
+            wv_scalar = prm[L.P_DMIN]
+    wvmax = 0.0
+    for i in range(n):
+        wv = wv_scalar if dmode != 0 else blk[L.B_WV * n + i]
+        A[i, i] += wv
+        if wv > wvmax:
+            wvmax = wv
+    diag[L.D_WV] = wvmax
+    if prm[L.P_COND] > 0.0:
+        gram_into(J, 6, 1.0, S)
+        sym_eigvals(S, ev)
+        diag[L.D_COND] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
+        gram_into(J, 6, lchar, S)
+        sym_eigvals(S, ev)
+        diag[L.D_CONDS] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
+    else:
+        diag[L.D_COND] = np.nan
+        diag[L.D_CONDS] = np.nan
+
+    nact = 0
+    njl = 0
+    nob = 0
+    nse = 0
+    pen = 0.0
+    # --- joint-limit avoidance: row e_i^T inside the buffer zone
+    jk = prm[L.P_JK]
+    for i in range(n):
+        wj = blk[L.B_JW * n + i]
+        if wj <= 0.0:
+            continue
+        beta = blk[L.B_JBETA * n + i]
+        lo = blk[L.B_JLO * n + i]
+        hi = blk[L.B_JHI * n + i]
+        qi = q[i]
+        if qi < lo + beta:
+            depth = lo + beta - qi
+        elif qi > hi - beta:
+            depth = hi - beta - qi  # negative: push down
+        else:
+            continue
+        w = wj * smoothstep(abs(depth) / beta)
+        if w <= 0.0:
+            continue
+        A[i, i] += w
+        b[i] += w * jk * depth
+        crit[nact, 0] = L.C_JL
+        crit[nact, 1] = i
+        crit[nact, 2] = -1
+        crit[nact, 3] = depth
+        crit[nact, 4] = w
+        crit[nact, 5] = qi
+        for k in range(6, L.CRIT):
+            crit[nact, k] = np.nan
+        nact += 1
+        njl += 1
+
+    # --- arm bodies in the world
+    for j in range(m):
+        T = F[int(bodies[j, 0])]
+        W[j, 0] = bodies[j, 1]
+        for rr in range(3):
+            W[j, 1 + rr] = (
+                T[rr, 0] * bodies[j, 2] + T[rr, 1] * bodies[j, 3] + T[rr, 2] * bodies[j, 4]
+                + T[rr, 3]
+            )
+            W[j, 4 + rr] = (
+                T[rr, 0] * bodies[j, 5] + T[rr, 1] * bodies[j, 6] + T[rr, 2] * bodies[j, 7]
+                + T[rr, 3]
+            )
+        W[j, 7] = bodies[j, 8]
+
+    # --- obstacles: distance to the SOI drives avoidance, to the obstacle itself is reported
+    dobs = np.inf
+    if prm[L.P_OON] > 0.0:
+        ow = prm[L.P_OW]
+        okg = prm[L.P_OK]
+        omode = int(prm[L.P_OMODE])
+        for k in range(no):
+            ob = obst[k]
+            if ob[L.O_ON] <= 0.0:
+                continue
+            real = ob[L.O_REAL : L.O_REAL + 8]
+            soi = ob[L.O_SOI : L.O_SOI + 8]
+            margin = soi[7] - real[7]
+            for j in range(m):
+                bj = W[j]
+                if bound_distance(bj, real) < dobs:
+                    dr = prim_distance(bj, real, dres)
+                    if dr < dobs:
+                        dobs = dr
+                if bound_distance(bj, soi) >= 0.0:
+                    continue
+                h = prim_distance(bj, soi, dres)
+                if h >= 0.0:
+                    continue
+                link = int(bodies[j, 0])
+                u = dres[7:10]
+                if omode == 1 and margin > 0.0:
+                    w = ow * smoothstep(-h / margin)
+                else:
+                    w = ow
+                for i in range(n):
+                    r[i] = 0.0
+                _point_row(Z, O, link, dres[1:4], u, 1.0, r)
+                zr = -okg * h - (u[0] * ob[L.O_VEL] + u[1] * ob[L.O_VEL + 1]
+                                 + u[2] * ob[L.O_VEL + 2])
+                _add_row(A, b, r, w, zr, n)
+                _crit(crit, nact, L.C_OBST, j, k, h, w, dres[1:4], dres[4:7])
+                nact += 1
+                nob += 1
+    diag[L.D_DOBS] = dobs
+    if dobs < 0.0:
+        pen = 1.0
+
+    # --- self collision between pairs of the arm's own bodies
+    dself = np.inf
+    if prm[L.P_SON] > 0.0 or prm[L.P_COND] > 0.0:
+        smargin = prm[L.P_SMARGIN] if prm[L.P_SON] > 0.0 else 0.0
+        sw = prm[L.P_SW]
+        skg = prm[L.P_SK]
+        smode = int(prm[L.P_SMODE])
+        for p in range(npair):
+            ia = pairs[p, 0]
+            ib = pairs[p, 1]
+            lb = bound_distance(W[ia], W[ib])
+            if lb >= dself and lb >= smargin:
+                continue
+            d = prim_distance(W[ia], W[ib], dres)
+            if d < dself:
+                dself = d
+            if prm[L.P_SON] <= 0.0 or d >= smargin:
+                continue
+            depth = smargin - d
+            w = sw * smoothstep(depth / smargin) if smode == 1 else sw
+            u = dres[7:10]
+            for i in range(n):
+                r[i] = 0.0
+            _point_row(Z, O, int(bodies[ia, 0]), dres[1:4], u, 1.0, r)
+            _point_row(Z, O, int(bodies[ib, 0]), dres[4:7], u, -1.0, r)
+            _add_row(A, b, r, w, skg * depth, n)
+            _crit(crit, nact, L.C_SELF, ia, ib, d, w, dres[1:4], dres[4:7])
+            nact += 1
+            nse += 1
+    diag[L.D_DSELF] = dself
+    if dself < 0.0:
+        pen = 1.0
+    diag[L.D_NACT] = nact
+    diag[L.D_NJL] = njl
+    diag[L.D_NOB] = nob
+    diag[L.D_NSE] = nse
+    diag[L.D_PEN] = pen
+    for c in range(nact, cmax):
+        crit[c, 0] = -1.0
+
+    # --- solve A q_dot = b (eq. 3.3.7)
+    status = 0
+    if not cholesky_solve(A, b, x):
+        status = 1
+    qn = 0.0
+    for i in range(n):
+        qd[i] = x[i] if status == 0 else np.nan
+        qn += qd[i] * qd[i]
+    if status == 0 and not np.isfinite(qn):
+        status = 2
+    diag[L.D_QDN] = np.sqrt(qn)
+    diag[L.D_STATUS] = status
+    return status

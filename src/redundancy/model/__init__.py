@@ -1,0 +1,1 @@
+"""Robot models as constant arrays: DH tables, joint limits, collision bodies, data files."""

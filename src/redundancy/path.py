@@ -1,0 +1,67 @@
+"""Desired end-effector paths: piecewise pose interpolation with exact rates (Sec. 3.3.2.3).
+
+The book interpolates "linearly" between the initial and the final pose. We read that as
+linear interpolation of the position and of the rotation matrix's entries, followed by
+re-orthonormalisation (polar decomposition, i.e. the nearest rotation), which has the closed
+form given in :mod:`redundancy.compiled.pose`. ``mode="slerp"`` gives the geodesic instead.
+Times in s, positions in m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import as_array, as_rotation, as_scalar
+from .exceptions import InputError
+from .reference import pose as rpose
+
+MODES = ("linear", "slerp")
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A desired pose trajectory: rows of segments (see :func:`redundancy.reference.pose.segment_row`)."""
+
+    segments: np.ndarray
+
+    @classmethod
+    def hold(cls, position, rotation) -> Path:
+        """Hold one pose forever (for servoing or the moving-obstacle runs)."""
+        p = as_array(position, "position", (3,))
+        R = as_rotation(rotation, "rotation")
+        return cls(rpose.segment_row(0.0, 0.0, p, R, p, R)[None, :])
+
+    @classmethod
+    def waypoints(cls, times, positions, rotations, mode: str = "linear") -> Path:
+        """Interpolate through poses reached at ``times`` (s, increasing from the first)."""
+        if mode not in MODES:
+            raise InputError(f"path mode must be one of {MODES}, got {mode!r}")
+        ts = as_array(times, "times", (None,))
+        if ts.size < 2 or np.any(np.diff(ts) <= 0):
+            raise InputError("times must hold at least two strictly increasing values")
+        ps = as_array(positions, "positions", (ts.size, 3))
+        Rs = [as_rotation(R, f"rotations[{i}]") for i, R in enumerate(rotations)]
+        if len(Rs) != ts.size:
+            raise InputError(f"rotations must hold {ts.size} matrices, got {len(Rs)}")
+        rows = [
+            rpose.segment_row(ts[i], ts[i + 1], ps[i], Rs[i], ps[i + 1], Rs[i + 1], mode)
+            for i in range(ts.size - 1)
+        ]
+        return cls(np.array(rows))
+
+    @classmethod
+    def linear(cls, p0, R0, p1, R1, duration: float, mode: str = "linear") -> Path:
+        """From pose (p0, R0) at t = 0 to (p1, R1) at t = ``duration`` (s)."""
+        T = as_scalar(duration, "duration", positive=True)
+        return cls.waypoints([0.0, T], [p0, p1], [R0, R1], mode)
+
+    @property
+    def duration(self) -> float:
+        """End time of the last segment (s)."""
+        return float(self.segments[-1, 1])
+
+    def __call__(self, t: float):
+        """(p_d, R_d, v_d, omega_d) at time ``t`` (s): m, -, m/s, rad/s."""
+        return rpose.desired(self.segments, float(t))

@@ -1,0 +1,47 @@
+"""Plain-numpy forward kinematics and Jacobians (reference of compiled/kinematics.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation matrix about a unit ``axis`` by ``angle`` (rad), Rodrigues' formula."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+def frames(P: np.ndarray, axes: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """World frames {1}..{n+1}: F_1 = P_0, F_{i+1} = F_i Rot(a_i, q_i) P_i."""
+    n = len(axes)
+    out = np.empty((n + 1, 4, 4))
+    out[0] = P[0]
+    for i in range(n):
+        rot = np.eye(4)
+        rot[:3, :3] = rotation(axes[i], q[i])
+        out[i + 1] = out[i] @ rot @ P[i + 1]
+    return out
+
+
+def jacobian(P: np.ndarray, axes: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """End-effector geometric Jacobian [J_P; J_O] (6, n), world frame."""
+    F = frames(P, axes, q)
+    n = len(axes)
+    pe = F[n, :3, 3]
+    J = np.zeros((6, n))
+    for i in range(n):
+        z = F[i, :3, :3] @ axes[i]
+        J[:3, i] = np.cross(z, pe - F[i, :3, 3])
+        J[3:, i] = z
+    return J
+
+
+def point_jacobian(P: np.ndarray, axes: np.ndarray, q: np.ndarray, link: int, p) -> np.ndarray:
+    """Linear Jacobian (3, n) of a world point ``p`` fixed to ``link`` (eq. 3.3.14)."""
+    F = frames(P, axes, q)
+    n = len(axes)
+    J = np.zeros((3, n))
+    for k in range(min(link, n)):
+        z = F[k, :3, :3] @ axes[k]
+        J[:, k] = np.cross(z, np.asarray(p) - F[k, :3, 3])
+    return J

@@ -1,0 +1,198 @@
+"""The :class:`Robot`: a serial arm's constants and its kinematics, in SI units.
+
+A ``Robot`` holds only constants (chain placements, joint axes, limits, collision
+bodies); every method is a plain function of a joint vector ``q`` (rad). Frames and
+Jacobians are computed by the compiled kernels in :mod:`redundancy.compiled.kinematics`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import as_array
+from .compiled import kinematics as ck
+from .exceptions import InputError, ModelError
+from .model.dh import dh_chain
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A serial revolute arm.
+
+    Attributes:
+        name: a short name.
+        P: (n+1, 4, 4) fixed placements of the chain (see :mod:`redundancy.compiled.kinematics`).
+        axes: (n, 3) unit joint axes, each in its joint frame.
+        lower, upper: (n,) joint limits (rad); ``-inf``/``inf`` for none.
+        velocity: (n,) joint speed limits (rad/s); ``inf`` for none.
+        home: (n,) a reference configuration (rad).
+        bodies: (m, 9) collision primitives in their link frame,
+            rows ``[link, kind, x0, y0, z0, x1, y1, z1, radius]`` (m); ``link`` k means the
+            primitive is fixed to frame ``frames(q)[k]`` (link 0 = base); kind 0 sphere,
+            1 capsule, 2 flat cylinder (see :mod:`redundancy.geometry`).
+        self_pairs: (k, 2) indices into ``bodies`` checked for self collision.
+        characteristic_length: length (m) that makes position and orientation rows of the
+            Jacobian commensurable (used by the variable damping and ``cond_scaled``).
+        joint_names: names of the joints.
+        description: where the numbers come from.
+    """
+
+    name: str
+    P: np.ndarray
+    axes: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    home: np.ndarray
+    bodies: np.ndarray = field(default_factory=lambda: np.zeros((0, 9)))
+    self_pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    characteristic_length: float = 0.0
+    joint_names: tuple[str, ...] = ()
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        n = self.axes.shape[0]
+        if self.P.shape != (n + 1, 4, 4):
+            raise ModelError(f"P must have shape ({n + 1}, 4, 4), got {self.P.shape}")
+        norms = np.linalg.norm(self.axes, axis=1)
+        if not np.allclose(norms, 1.0, atol=1e-9):
+            raise ModelError("joint axes must be unit vectors")
+        for nm in ("lower", "upper", "velocity", "home"):
+            if getattr(self, nm).shape != (n,):
+                raise ModelError(f"{nm} must have shape ({n},), got {getattr(self, nm).shape}")
+        if np.any(self.lower > self.upper):
+            raise ModelError("a joint has lower limit > upper limit")
+        if self.bodies.ndim != 2 or self.bodies.shape[1] != 9:
+            raise ModelError(f"bodies must have shape (m, 9), got {self.bodies.shape}")
+        if self.bodies.size and (self.bodies[:, 0].max() > n or self.bodies[:, 0].min() < 0):
+            raise ModelError(f"a body is attached to a link outside 0..{n}")
+        m = self.bodies.shape[0]
+        if self.self_pairs.size and (self.self_pairs.min() < 0 or self.self_pairs.max() >= m):
+            raise ModelError(f"self_pairs index a body outside 0..{m - 1}")
+        if self.characteristic_length <= 0.0:
+            # Default: mean distance between consecutive joint origins at home, a length
+            # of the arm's own scale.
+            F = self.frames(self.home)
+            steps = np.linalg.norm(np.diff(F[:, :3, 3], axis=0), axis=1)
+            object.__setattr__(self, "characteristic_length", float(max(steps.mean(), 1e-3)))
+        if not self.joint_names:
+            object.__setattr__(self, "joint_names", tuple(f"q{i + 1}" for i in range(n)))
+        for arr in (self.P, self.axes, self.lower, self.upper, self.velocity, self.home):
+            arr.setflags(write=False)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_dh(
+        cls,
+        a,
+        alpha,
+        d,
+        offset=None,
+        *,
+        convention: str = "standard",
+        lower=None,
+        upper=None,
+        velocity=None,
+        home=None,
+        base=None,
+        tip=None,
+        name: str = "dh-arm",
+        **kwargs,
+    ) -> Robot:
+        """Build an arm from a revolute DH table (metres, radians).
+
+        ``convention="standard"`` is the book's eq. (3.3.1) (Angeles' notation, ``d`` is
+        the book's offset ``b_i``); ``"modified"`` is Craig's. Limits default to none.
+        """
+        P, axes = dh_chain(a, alpha, d, offset, convention=convention, base=base, tip=tip)
+        n = axes.shape[0]
+
+        def col(x, default):
+            return np.full(n, default) if x is None else np.asarray(x, dtype=float).ravel()
+
+        return cls(
+            name=name,
+            P=P,
+            axes=axes,
+            lower=col(lower, -np.inf),
+            upper=col(upper, np.inf),
+            velocity=col(velocity, np.inf),
+            home=col(home, 0.0),
+            **kwargs,
+        )
+
+    # ------------------------------------------------------------------ kinematics
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.axes.shape[0]
+
+    def _q(self, q) -> np.ndarray:
+        return as_array(q, "q", (self.n,))
+
+    def frames(self, q) -> np.ndarray:
+        """World frames {1}..{n+1} at ``q`` (rad): array (n+1, 4, 4), metres.
+
+        ``frames(q)[i-1]`` is the book's frame {i}: its origin is p_i and joint i turns
+        about its z axis (for DH arms); the last is the end-effector frame.
+        """
+        F = np.empty((self.n + 1, 4, 4))
+        ck.frames_into(self.P, self.axes, self._q(q), F, np.empty((4, 4)))
+        return F
+
+    def fk(self, q) -> np.ndarray:
+        """End-effector pose (4, 4) at ``q`` (rad), world frame, metres."""
+        return self.frames(q)[-1]
+
+    def jacobian(self, q) -> np.ndarray:
+        """Geometric Jacobian (6, n) at ``q``: rows linear velocity (m/s) of the
+        end-effector origin, then angular velocity (rad/s), both in the world frame
+        (eqs. 3.3.3 and 3.3.5)."""
+        q = self._q(q)
+        n = self.n
+        F = np.empty((n + 1, 4, 4))
+        Z = np.empty((n, 3))
+        O = np.empty((n, 3))
+        J = np.empty((6, n))
+        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
+        return J
+
+    def point_jacobian(self, q, link: int, point) -> np.ndarray:
+        """Linear Jacobian (3, n) of a world ``point`` (m) fixed to ``link`` (0 = base):
+        columns beyond the link are zero (eqs. 3.3.13-3.3.14)."""
+        q = self._q(q)
+        if not 0 <= int(link) <= self.n:
+            raise InputError(f"link must be in 0..{self.n}, got {link}")
+        p = as_array(point, "point", (3,))
+        n = self.n
+        F = np.empty((n + 1, 4, 4))
+        Z = np.empty((n, 3))
+        O = np.empty((n, 3))
+        J = np.empty((6, n))
+        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
+        Jp = np.empty((3, n))
+        ck.point_jacobian_into(Z, O, int(link), p, Jp)
+        return Jp
+
+    def bodies_world(self, q) -> np.ndarray:
+        """The collision bodies at ``q`` as world-frame packed rows (m, 8):
+        ``[kind, x0, y0, z0, x1, y1, z1, radius]`` (m)."""
+        F = self.frames(q)
+        out = np.empty((self.bodies.shape[0], 8))
+        for j, row in enumerate(self.bodies):
+            T = F[int(row[0])]
+            out[j, 0] = row[1]
+            out[j, 1:4] = T[:3, :3] @ row[2:5] + T[:3, 3]
+            out[j, 4:7] = T[:3, :3] @ row[5:8] + T[:3, 3]
+            out[j, 7] = row[8]
+        return out
+
+    def within_limits(self, q, tol: float = 0.0) -> bool:
+        """True when every joint of ``q`` is inside its limits (rad)."""
+        q = self._q(q)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, n={self.n}, bodies={self.bodies.shape[0]})"

@@ -1,0 +1,394 @@
+"""Scenario files (TOML): one run of the book's scheme, every field checked.
+
+A malformed file raises :class:`ScenarioError` whose one-line message names the field
+(``tasks.position.weight: must be >= 0, got -1``). Reference: docs/scenarios.md.
+
+Units: lengths in the file are metres unless ``units = "mm"``; then every length
+(positions, radii, margins, obstacle speeds) is in millimetres and every task weight is
+per mm^2, as in the book's runs, and both are converted to SI on load:
+W[SI] = W[mm] * 1e6 for position, obstacle and self-collision weights (J^T W J scales
+with length squared); orientation and damping weights are per rad^2 and unchanged.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from .controller import Controller
+from .damping import FixedDamping, VariableDamping
+from .exceptions import RedundancyError, ScenarioError
+from .motion import Linear, Periodic, Static, Waypoints
+from .path import Path
+from .robot import Robot
+from .tasks import (
+    JointLimitTask,
+    ObstacleTask,
+    OrientationTask,
+    PositionTask,
+    SelfCollisionTask,
+)
+from .tasks.obstacles import MovingObstacle
+
+UNITS = {"m": 1.0, "mm": 1e-3}
+KIND_IDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
+
+
+class Table:
+    """A TOML table read field by field; :meth:`done` rejects keys nobody read."""
+
+    def __init__(self, data, where: str):
+        if not isinstance(data, dict):
+            raise ScenarioError(f"{where}: must be a table")
+        self.data, self.where, self.used = data, where, set()
+
+    def path(self, key: str) -> str:
+        return f"{self.where}.{key}" if self.where else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default=...):
+        self.used.add(key)
+        if key not in self.data:
+            if default is ...:
+                raise ScenarioError(f"{self.path(key)}: missing")
+            return default
+        return self.data[key]
+
+    def number(self, key: str, default=..., *, minimum=None, positive=False) -> float:
+        v = self.raw(key, default)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ScenarioError(f"{self.path(key)}: must be a number, got {v!r}")
+        v = float(v)
+        if not np.isfinite(v):
+            raise ScenarioError(f"{self.path(key)}: must be finite, got {v}")
+        if positive and v <= 0:
+            raise ScenarioError(f"{self.path(key)}: must be > 0, got {v:g}")
+        if minimum is not None and v < minimum:
+            raise ScenarioError(f"{self.path(key)}: must be >= {minimum:g}, got {v:g}")
+        return v
+
+    def array(self, key: str, shape, default=..., *, minimum=None) -> np.ndarray:
+        v = self.raw(key, default)
+        try:
+            a = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise ScenarioError(f"{self.path(key)}: must be numbers, got {v!r}") from None
+        if shape is not None and a.shape != tuple(shape):
+            raise ScenarioError(f"{self.path(key)}: must have shape {tuple(shape)}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ScenarioError(f"{self.path(key)}: must be finite")
+        if minimum is not None and np.any(a < minimum):
+            raise ScenarioError(f"{self.path(key)}: must be >= {minimum:g}")
+        return a
+
+    def angles(self, key: str, shape, default=...) -> np.ndarray:
+        """``key`` in rad or ``key_deg`` in degrees."""
+        if self.has(key + "_deg"):
+            return np.radians(self.array(key + "_deg", shape))
+        return self.array(key, shape, default)
+
+    def string(self, key: str, choices=None, default=...) -> str:
+        v = self.raw(key, default)
+        if not isinstance(v, str):
+            raise ScenarioError(f"{self.path(key)}: must be a string, got {v!r}")
+        if choices is not None and v not in choices:
+            raise ScenarioError(f"{self.path(key)}: must be one of {list(choices)}, got {v!r}")
+        return v
+
+    def table(self, key: str, default=...) -> Table | None:
+        v = self.raw(key, default)
+        return None if v is None else Table(v, self.path(key))
+
+    def done(self) -> None:
+        extra = sorted(set(self.data) - self.used)
+        if extra:
+            raise ScenarioError(f"{self.path(extra[0])}: unknown key")
+
+
+@dataclass
+class Scenario:
+    """A loaded scenario: the robot, its controller, the start and the time grid."""
+
+    name: str
+    title: str
+    description: str
+    robot: Robot
+    controller: Controller
+    q0: np.ndarray
+    duration: float
+    dt: float
+    units: str
+    max_position_error: float | None
+    book: dict
+    source: str = ""
+
+    def run(self, progress: bool = False):
+        """Simulate; returns :class:`redundancy.simulation.SimResult`."""
+        from .simulation import simulate
+
+        return simulate(self.controller, self.q0, self.duration, self.dt,
+                        max_position_error=self.max_position_error, progress=progress)
+
+
+def _robot(value, where: str, base_dir: FsPath) -> Robot:
+    from . import robots
+
+    if isinstance(value, str):
+        try:
+            if value.endswith(".toml") and not FsPath(value).is_absolute():
+                value = str(base_dir / value)
+            return robots.load(value)
+        except RedundancyError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+    t = Table(value, where)
+    if t.has("urdf"):
+        try:
+            from .model.urdf import load_urdf_robot
+        except ImportError:
+            raise ScenarioError(f"{where}.urdf: URDF support is not installed") from None
+        f = t.string("urdf")
+        path = FsPath(f) if FsPath(f).is_absolute() else base_dir / f
+        dirs = t.raw("package_dirs", [])
+        try:
+            robot = load_urdf_robot(path, base_link=t.string("base_link"),
+                                    tip_link=t.string("tip_link"),
+                                    package_dirs=[str(base_dir / d) for d in dirs],
+                                    bodies=t.raw("bodies", None))
+        except RedundancyError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
+        t.done()
+        return robot
+    dh = t.table("dh")
+    n = len(dh.raw("a")) if isinstance(dh.raw("a"), list) else 0
+    if n == 0:
+        raise ScenarioError(f"{where}.dh.a: must be a non-empty list of link lengths")
+    a = dh.array("a", (n,))
+    d = dh.array("d", (n,))
+    alpha = dh.angles("alpha", (n,))
+    off = dh.angles("offset", (n,), np.zeros(n))
+    conv = dh.string("convention", ("standard", "modified"), "standard")
+    dh.done()
+    lower = t.angles("lower", (n,), np.full(n, -np.inf))
+    upper = t.angles("upper", (n,), np.full(n, np.inf))
+    home = t.angles("home", (n,), np.zeros(n))
+    t.done()
+    try:
+        return Robot.from_dh(a, alpha, d, off, convention=conv, lower=lower, upper=upper,
+                             home=home, name="scenario-dh")
+    except RedundancyError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+
+
+def _pose(t: Table, scale: float, fallback) -> tuple[np.ndarray, np.ndarray]:
+    p = t.array("position", (3,)) * scale if t.has("position") else fallback[0]
+    if t.has("rotation"):
+        from ._validate import as_rotation
+
+        try:
+            R = as_rotation(t.array("rotation", (3, 3)), t.path("rotation"))
+        except RedundancyError as exc:
+            raise ScenarioError(str(exc)) from None
+    elif t.has("rpy_deg"):
+        r, pi, y = np.radians(t.array("rpy_deg", (3,)))
+        cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(pi), np.sin(pi), np.cos(y), np.sin(y)
+        R = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                      [-sp, cp * sr, cp * cr]])
+    else:
+        R = fallback[1]
+    return p, R
+
+
+def _motion(value, where: str, scale: float):
+    if value is None:
+        return Static()
+    t = Table(value, where)
+    kind = t.string("type", ("static", "linear", "waypoints", "periodic"))
+    try:
+        if kind == "static":
+            m = Static()
+        elif kind == "linear":
+            m = Linear(t.array("velocity", (3,)) * scale, t.number("t_start", 0.0),
+                       t.number("t_stop", np.inf) if t.has("t_stop") else np.inf)
+        elif kind == "waypoints":
+            times = t.array("times", None)
+            m = Waypoints(times, t.array("points", (times.size, 3)) * scale)
+        else:
+            m = Periodic(t.array("amplitude", (3,)) * scale, t.number("period", positive=True),
+                         t.number("phase", 0.0))
+    except ScenarioError:
+        raise
+    except RedundancyError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    t.done()
+    return m
+
+
+def _obstacle(value, where: str, scale: float) -> MovingObstacle:
+    t = Table(value, where)
+    kind = t.string("kind", tuple(KIND_IDS))
+    r = t.number("radius", minimum=0.0) * scale
+    if kind == "sphere":
+        c = t.array("center", (3,)) * scale
+        row = np.r_[0, c, c, r]
+    else:
+        row = np.r_[KIND_IDS[kind], t.array("p0", (3,)) * scale, t.array("p1", (3,)) * scale, r]
+    margin = t.number("soi_margin", 0.0, minimum=0.0) * scale
+    motion = _motion(t.raw("motion", None), t.path("motion"), scale)
+    name = t.string("name", None, "")
+    t.done()
+    return MovingObstacle(row, soi_margin=margin, motion=motion, name=name)
+
+
+def load_scenario(path: str | FsPath) -> Scenario:
+    """Read and check a scenario file; see docs/scenarios.md for every field."""
+    path = FsPath(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file not found: {path}") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"scenario path is a directory: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path.name}: not valid TOML ({exc})") from None
+    return build_scenario(raw, base_dir=path.parent, source=str(path))
+
+
+def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
+    """Build a :class:`Scenario` from an already parsed TOML document."""
+    base_dir = FsPath(base_dir)
+    top = Table(raw, "")
+    name = top.string("name", None, FsPath(source).stem or "scenario")
+    title = top.string("title", None, name)
+    description = top.string("description", None, "")
+    units = top.string("units", tuple(UNITS), "m")
+    s = UNITS[units]
+    w_len = 1.0 / (s * s)  # per-length^2 weights to SI
+    robot = _robot(top.raw("robot"), "robot", base_dir)
+    n = robot.n
+    dt = top.number("dt", 0.01, positive=True)
+    max_err = top.number("max_position_error", 0.0, minimum=0.0) * s or None
+
+    ini = top.table("initial", {})
+    if ini.has("q") or ini.has("q_deg"):
+        q0 = ini.angles("q", (n,))
+    else:
+        q0 = np.array(robot.home)
+    ini.done()
+    T0 = robot.fk(q0)
+    start = (T0[:3, 3], T0[:3, :3])
+
+    pth = top.table("path", {})
+    mode = pth.string("mode", ("linear", "slerp"), "linear")
+    p0, R0 = _pose(pth.table("start", {}), s, start)
+    wps = pth.raw("waypoints", [])
+    if not isinstance(wps, list):
+        raise ScenarioError("path.waypoints: must be an array of tables")
+    times, ps, Rs = [0.0], [p0], [R0]
+    for k, w in enumerate(wps):
+        wt = Table(w, f"path.waypoints[{k}]")
+        tk = wt.number("time", positive=True)
+        if tk <= times[-1]:
+            raise ScenarioError(f"path.waypoints[{k}].time: must increase, got {tk:g}")
+        p, R = _pose(wt, s, (ps[-1], Rs[-1]))
+        wt.done()
+        times.append(tk)
+        ps.append(p)
+        Rs.append(R)
+    pth.done()
+    path = Path.hold(p0, R0) if len(times) == 1 else Path.waypoints(times, ps, Rs, mode)
+    duration = top.number("duration", path.duration if len(times) > 1 else None, positive=True) \
+        if top.has("duration") or len(times) > 1 else None
+    if duration is None:
+        raise ScenarioError("duration: missing (needed when the path has no waypoints)")
+    reach = float(np.sum(np.linalg.norm(np.diff(robot.frames(robot.home)[:, :3, 3], axis=0),
+                                        axis=1)))
+    base = robot.frames(robot.home)[0, :3, 3]
+    for k, p in enumerate(ps):
+        if np.linalg.norm(p - base) > reach:
+            raise ScenarioError(
+                f"path.waypoints[{k - 1}].position: out of reach ({np.linalg.norm(p - base):.3f}"
+                f" m from the base, the arm reaches at most {reach:.3f} m)")
+
+    tasks = []
+    tk = top.table("tasks", {})
+    try:
+        if tk.has("position"):
+            t = tk.table("position")
+            tasks.append(PositionTask(path, t.array("weight", None, minimum=0.0) * w_len,
+                                      t.number("gain", 0.0, minimum=0.0)))
+            t.done()
+        if tk.has("orientation"):
+            t = tk.table("orientation")
+            tasks.append(OrientationTask(path, t.array("weight", None, minimum=0.0),
+                                         t.number("gain", 0.0, minimum=0.0),
+                                         t.string("form", ("sin", "angle"), "sin")))
+            t.done()
+        if tk.has("joint_limits"):
+            t = tk.table("joint_limits")
+            lower = t.angles("lower", (n,), np.array(robot.lower))
+            upper = t.angles("upper", (n,), np.array(robot.upper))
+            weight = np.full(n, t.number("weight", minimum=0.0))
+            if t.has("joints"):
+                js = t.raw("joints")
+                if not isinstance(js, list) or not all(isinstance(j, int) and 1 <= j <= n
+                                                        for j in js):
+                    raise ScenarioError(f"tasks.joint_limits.joints: must list joints 1..{n}")
+                mask = np.zeros(n, bool)
+                mask[np.array(js) - 1] = True
+                weight[~mask] = 0.0
+            buf = t.angles("buffer", None, np.radians(10.0))
+            lower = np.where(np.isfinite(lower), lower, -1e9)
+            upper = np.where(np.isfinite(upper), upper, 1e9)
+            tasks.append(JointLimitTask(lower, upper, buf, weight,
+                                        t.number("gain", 1.0, minimum=0.0)))
+            t.done()
+        obstacles = [
+            _obstacle(o, f"obstacles[{k}]", s) for k, o in enumerate(top.raw("obstacles", []))
+        ]
+        if tk.has("obstacles"):
+            t = tk.table("obstacles")
+            if not obstacles:
+                raise ScenarioError("tasks.obstacles: no [[obstacles]] are defined")
+            tasks.append(ObstacleTask(obstacles, t.number("weight", minimum=0.0) * w_len,
+                                      t.number("gain", 1.0, minimum=0.0),
+                                      t.string("schedule", ("fixed", "smooth"), "fixed")))
+            t.done()
+        elif obstacles:
+            # obstacles present but not avoided: still simulated and measured
+            tasks.append(ObstacleTask(obstacles, 0.0, 0.0, "fixed"))
+        if tk.has("self_collision"):
+            t = tk.table("self_collision")
+            tasks.append(SelfCollisionTask(t.number("margin", positive=True) * s,
+                                           t.number("weight", minimum=0.0) * w_len,
+                                           t.number("gain", 1.0, minimum=0.0),
+                                           t.string("schedule", ("fixed", "smooth"), "smooth")))
+            t.done()
+        tk.done()
+        dm = top.table("damping", {})
+        mode_d = dm.string("mode", ("fixed", "variable"), "fixed")
+        if mode_d == "fixed":
+            damping = FixedDamping(dm.array("value", None, 1.0, minimum=0.0))
+        else:
+            damping = VariableDamping(
+                dm.number("gain", minimum=0.0), dm.number("minimum", 0.0, minimum=0.0),
+                dm.number("maximum", 100.0, minimum=0.0),
+                dm.number("length", positive=True) * s if dm.has("length") else None,
+                dm.string("bound", ("svd", "gerschgorin"), "svd"))
+        dm.done()
+        book = top.raw("book", {})
+        if not isinstance(book, dict):
+            raise ScenarioError("book: must be a table")
+        top.done()
+        controller = Controller(robot, tasks, damping)
+    except ScenarioError:
+        raise
+    except RedundancyError as exc:
+        raise ScenarioError(str(exc)) from None
+    return Scenario(name, title, description, robot, controller, q0, float(duration), dt,
+                    units, max_err, book, source)

@@ -1,0 +1,25 @@
+"""Tasks of the configuration-control scheme: each yields (Jacobian, reference rate, weight).
+
+Main task: :class:`PositionTask`, :class:`OrientationTask` (Sec. 3.3.2).
+Additional tasks (Sec. 3.3.3): :class:`JointLimitTask`, :class:`ObstacleTask`,
+:class:`SelfCollisionTask`. The solver (:func:`redundancy.solver.solve`) sums whatever
+it is given; :class:`redundancy.Controller` compiles the same tasks into one call.
+"""
+
+from .base import Configuration, Task, TaskTerms
+from .joint_limits import JointLimitTask
+from .obstacles import ObstacleTask
+from .orientation import OrientationTask
+from .position import PositionTask
+from .self_collision import SelfCollisionTask
+
+__all__ = [
+    "Configuration",
+    "JointLimitTask",
+    "ObstacleTask",
+    "OrientationTask",
+    "PositionTask",
+    "SelfCollisionTask",
+    "Task",
+    "TaskTerms",
+]

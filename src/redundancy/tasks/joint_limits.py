@@ -1,0 +1,80 @@
+"""Joint-limit avoidance, an additional task (Sec. 3.3.3; schedule: our design).
+
+For joint i inside its buffer zone of width beta_i (rad) next to a limit:
+
+    J_c = e_i^T,   z_r_dot = K_c (q_b - q_i),   w = w_max smoothstep(|q_b - q_i| / beta_i)
+
+with q_b the buffer edge (lower + beta or upper - beta): the joint is drawn back to the edge
+of the zone with a weight that grows from 0 at the edge to w_max at the limit
+(:mod:`redundancy.tasks.schedule`). Weights 1/rad^2, gain 1/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import as_array, as_scalar
+from ..exceptions import InputError
+from .base import Configuration, TaskTerms, weight_vector
+from .schedule import smoothstep
+
+
+@dataclass(eq=False)
+class JointLimitTask:
+    """Keep joints inside ``[lower, upper]`` (rad).
+
+    Args:
+        lower, upper: (n,) limits, rad (use -inf/inf to leave a side free).
+        buffer: scalar or (n,) width of the zone of influence, rad, > 0.
+        weight: scalar or (n,) w_max (1/rad^2); 0 disables a joint.
+        gain: K_c (1/s).
+    """
+
+    lower: object
+    upper: object
+    buffer: object = np.radians(10.0)
+    weight: object = 100.0
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.lower = np.asarray(self.lower, dtype=float)
+        self.upper = np.asarray(self.upper, dtype=float)
+        n = self.lower.size
+        if self.lower.shape != (n,) or self.upper.shape != (n,):
+            raise InputError("joint limits lower and upper must be vectors of one length")
+        if np.any(np.isnan(self.lower)) or np.any(np.isnan(self.upper)):
+            raise InputError("joint limits must not be NaN")
+        if np.any(self.lower >= self.upper):
+            raise InputError("joint limits need lower < upper for every joint")
+        self.buffer = as_array(np.broadcast_to(self.buffer, (n,)), "joint-limit buffer", (n,))
+        if np.any(self.buffer <= 0):
+            raise InputError("joint-limit buffer must be > 0")
+        self.weight = weight_vector(self.weight, "joint-limit weight", n)
+        self.gain = as_scalar(self.gain, "joint-limit gain", minimum=0.0)
+
+    def terms(self, config: Configuration, t: float) -> TaskTerms:
+        """Rows e_i^T for the joints inside their buffer zone."""
+        n = config.robot.n
+        rows, rates, weights, info = [], [], [], []
+        for i in range(n):
+            if self.weight[i] <= 0:
+                continue
+            qi = config.q[i]
+            if qi < self.lower[i] + self.buffer[i]:
+                depth = self.lower[i] + self.buffer[i] - qi
+            elif qi > self.upper[i] - self.buffer[i]:
+                depth = self.upper[i] - self.buffer[i] - qi
+            else:
+                continue
+            w = self.weight[i] * smoothstep(abs(depth) / self.buffer[i])
+            if w <= 0:
+                continue
+            e = np.zeros(n)
+            e[i] = 1.0
+            rows.append(e)
+            rates.append(self.gain * depth)
+            weights.append(w)
+            info.append(("joint", i, depth, w))
+        return TaskTerms(np.array(rows).reshape(-1, n), np.array(rates), np.array(weights), info)

@@ -1,0 +1,152 @@
+"""Stationary and moving obstacle avoidance, an additional task (eqs. 3.3.12-3.3.15).
+
+For each arm primitive j whose critical distance h to obstacle k's Surface of Influence is
+negative (it is inside the SOI), with critical point p_c on the arm, unit direction u from
+the arm towards the obstacle and obstacle velocity v_k:
+
+    h_dot = -u^T (J(p_c) q_dot - v_k)                         (3.3.12)
+    J_c = -u^T J(p_c),   J(p_c) = [a_1 x (p_c - p_1) ... 0]    (3.3.13-3.3.15)
+    z_r_dot = K_c (-h) - u^T v_k
+
+so the obstacle's velocity is fed forward and the depth into the SOI is pushed back to its
+boundary (our design: the book states z_d = z_d_dot = 0 for active constraints). The weight
+is W_c fixed (the book's Figure 3.17) or ``"smooth"``: W_c smoothstep(-h / margin), margin
+the SOI's radial clearance. Weight 1/m^2, gain 1/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import as_array, as_scalar
+from ..exceptions import InputError
+from ..motion import Static
+from ..reference.distance import prim_distance
+from .base import Configuration, TaskTerms
+from .schedule import SCHEDULES, smoothstep
+
+
+def _packed(shape, name: str) -> np.ndarray:
+    row = shape.packed() if hasattr(shape, "packed") else shape
+    return as_array(row, name, (8,))
+
+
+@dataclass(eq=False)
+class MovingObstacle:
+    """An obstacle primitive with its SOI, translated by ``motion`` (default: standing).
+
+    Args:
+        shape: a :mod:`redundancy.geometry` primitive or its packed row (m).
+        soi: a larger enclosing primitive, or ``None`` to use ``shape`` inflated by
+            ``soi_margin`` (m).
+        motion: :mod:`redundancy.motion` object giving offset(t) and velocity(t).
+    """
+
+    shape: object
+    soi_margin: float = 0.0
+    soi: object = None
+    motion: object = field(default_factory=Static)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        self.row = _packed(self.shape, "obstacle shape")
+        m = as_scalar(self.soi_margin, "soi_margin", minimum=0.0)
+        if self.soi is None:
+            s = self.row.copy()
+            s[7] += m
+            if int(s[0]) == 2:  # flat cylinder: extend both ends by the margin too
+                ax = s[4:7] - s[1:4]
+                ln = np.linalg.norm(ax)
+                if ln > 0:
+                    s[1:4] -= ax / ln * m
+                    s[4:7] += ax / ln * m
+            self.soi_row = s
+        else:
+            self.soi_row = _packed(self.soi, "obstacle soi")
+            if int(self.soi_row[0]) != int(self.row[0]) and self.soi_row[7] < self.row[7]:
+                raise InputError("obstacle soi must enclose the obstacle")
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(real row, soi row, velocity) at time t (s)."""
+        off = self.motion.offset(t)
+        real, soi = self.row.copy(), self.soi_row.copy()
+        for r in (real, soi):
+            r[1:4] += off
+            r[4:7] += off
+        return real, soi, self.motion.velocity(t)
+
+
+@dataclass(eq=False)
+class ObstacleTask:
+    """Keep every arm body out of each obstacle's SOI.
+
+    Args:
+        obstacles: list of :class:`MovingObstacle`.
+        weight: W_c (1/m^2, >= 0). A weight in the book's mm units is 1e6 times smaller
+            than ours would need to be... see docs/units: W[SI] = 1e6 W[mm].
+        gain: K_c (1/s).
+        schedule: ``"fixed"`` or ``"smooth"`` (see :mod:`redundancy.tasks.schedule`).
+    """
+
+    obstacles: list
+    weight: float = 1e4
+    gain: float = 1.0
+    schedule: str = "fixed"
+
+    def __post_init__(self) -> None:
+        self.weight = as_scalar(self.weight, "obstacle weight", minimum=0.0)
+        self.gain = as_scalar(self.gain, "obstacle gain", minimum=0.0)
+        if self.schedule not in SCHEDULES:
+            raise InputError(f"obstacle schedule must be one of {SCHEDULES}")
+
+    def terms(self, config: Configuration, t: float) -> TaskTerms:
+        """One row per (arm body, obstacle) pair inside the SOI."""
+        n = config.robot.n
+        W = config.bodies_world()
+        links = config.robot.bodies[:, 0].astype(int)
+        rows, rates, weights, info = [], [], [], []
+        for k, ob in enumerate(self.obstacles):
+            real, soi, vel = ob.state(t)
+            margin = soi[7] - real[7]
+            for j in range(W.shape[0]):
+                h, pa, pb, u = prim_distance(W[j], soi)
+                if h >= 0:
+                    continue
+                if self.schedule == "smooth" and margin > 0:
+                    w = self.weight * smoothstep(-h / margin)
+                else:
+                    w = self.weight
+                rows.append(-u @ config.point_jacobian(links[j], pa))
+                rates.append(-self.gain * h - u @ vel)
+                weights.append(w)
+                info.append(("obstacle", j, k, h, w, pa, pb))
+        return TaskTerms(np.array(rows).reshape(-1, n), np.array(rates), np.array(weights), info)
+
+    def min_distance(self, config: Configuration, t: float) -> float:
+        """Smallest distance (m) from the arm to any obstacle itself (negative: penetration)."""
+        W = config.bodies_world()
+        best = np.inf
+        for ob in self.obstacles:
+            real = ob.state(t)[0]
+            for j in range(W.shape[0]):
+                best = min(best, prim_distance(W[j], real)[0])
+        return best
+
+
+def obstacle_rows(obstacles: list, t: float) -> np.ndarray:
+    """(o, OBST) obstacle rows for the compiled step at time t."""
+    from ..compiled.layout import O_ON, O_REAL, O_SOI, O_VEL, OBST
+
+    out = np.zeros((len(obstacles), OBST))
+    for k, ob in enumerate(obstacles):
+        real, soi, vel = ob.state(t)
+        out[k, O_REAL : O_REAL + 8] = real
+        out[k, O_SOI : O_SOI + 8] = soi
+        out[k, O_VEL : O_VEL + 3] = vel
+        out[k, O_ON] = 1.0
+    return out
+
+
+__all__ = ["MovingObstacle", "ObstacleTask", "as_array", "obstacle_rows"]

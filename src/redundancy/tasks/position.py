@@ -1,0 +1,48 @@
+"""Position sub-task of the main task (eqs. 3.3.3, 3.3.4, 3.3.10).
+
+    J_P column i = z_i x (p_8 - p_i)
+    e_P = P_d - P
+    P_r_dot = P_d_dot + K_pP e_P
+
+Weight ``W_P`` is diagonal, in SI: 1/m^2 relative to the damping W_v (1/rad^2). A weight
+given in the book's millimetre units is W_P[SI] = 1e6 W_P[mm].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import as_scalar
+from ..path import Path
+from .base import Configuration, TaskTerms, weight_vector
+
+
+@dataclass(eq=False)
+class PositionTask:
+    """Track the end-effector position along ``path``.
+
+    Args:
+        path: desired poses (only positions are used here).
+        weight: W_P diagonal, scalar or (3,), >= 0, 1/m^2.
+        gain: K_pP (1/s), >= 0.
+    """
+
+    path: Path
+    weight: object = 1.0
+    gain: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.weight = weight_vector(self.weight, "position weight", 3)
+        self.gain = as_scalar(self.gain, "position gain", minimum=0.0)
+
+    def error(self, config: Configuration, t: float) -> np.ndarray:
+        """e_P = P_d - P (m)."""
+        return self.path(t)[0] - config.frames[-1, :3, 3]
+
+    def terms(self, config: Configuration, t: float) -> TaskTerms:
+        """J_P (3, n), P_r_dot (m/s), W_P."""
+        pd, _, vd, _ = self.path(t)
+        e = pd - config.frames[-1, :3, 3]
+        return TaskTerms(config.jacobian[:3], vd + self.gain * e, self.weight)
