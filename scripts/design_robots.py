@@ -104,11 +104,11 @@ def write_rediestro():
     alpha = np.radians(ALPHA_DEG)
     P, axes = dh_chain([L] * 7, alpha, [L] * 7)
     q0 = pick_initial(P, axes)
-    text = f'''# REDIESTRO stand-in -- NOT the book's Table A-1 (not available). Written by
+    text = f"""# REDIESTRO stand-in -- NOT the book's Table A-1 (not available). Written by
 # scripts/design_robots.py; see docs/rediestro.md. Replacing this file by the real
 # table (same keys) is all it takes to run every experiment on the real arm.
 name = "rediestro"
-description = "REDIESTRO stand-in: orthogonal-offset isotropic-style 7R arm, a_i = b_i = {L} m, twists +-90 deg (design choice, not the book's Table A-1)"
+description = "REDIESTRO stand-in (our design, not the book's Table A-1): 7R, a_i = b_i = {L} m"
 characteristic_length = {L}
 
 [dh]
@@ -131,7 +131,7 @@ q_deg = {fmt(np.degrees(q0))}
 auto = true        # every pair of bodies on links more than one apart
 skip_links = 1
 
-{body_toml(rediestro_bodies(P, axes, q0))}'''
+{body_toml(rediestro_bodies(P, axes, q0))}"""
     (OUT / "rediestro.toml").write_text(text)
     print("rediestro home (deg):", np.round(np.degrees(q0), 2))
 
@@ -167,7 +167,7 @@ def write_panda():
         kind = "sphere" if np.allclose(w0, w1) else "capsule"
         rows.append((link, kind, p0, p1, r))
     home = [0, -np.pi / 4, 0, -3 * np.pi / 4, 0, np.pi / 2, np.pi / 4]
-    text = f'''# Franka Emika Panda from its published modified (Craig) DH parameters and joint
+    text = f"""# Franka Emika Panda from its published modified (Craig) DH parameters and joint
 # limits; flange 0.107 m past frame 7. Collision capsules fitted by
 # scripts/design_robots.py (see docs/robots.md).
 name = "panda"
@@ -193,10 +193,14 @@ q = {fmt(home)}
 auto = true
 skip_links = 1
 
-{body_toml(rows)}'''
+{body_toml(rows)}"""
     # tip must precede the tables in TOML: move it up
-    text = text.replace('\ntip = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.107], [0, 0, 0, 1]]\n', "")
-    text = text.replace('[dh]\n', 'tip = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.107], [0, 0, 0, 1]]\n\n[dh]\n')
+    text = text.replace(
+        "\ntip = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.107], [0, 0, 0, 1]]\n", ""
+    )
+    text = text.replace(
+        "[dh]\n", "tip = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.107], [0, 0, 0, 1]]\n\n[dh]\n"
+    )
     (OUT / "panda.toml").write_text(text)
 
 

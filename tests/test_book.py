@@ -60,8 +60,14 @@ def test_cond_column_is_the_condition_number_of_the_jacobian(runs):
 
 def test_reproduce_writes_figures_and_summary(tmp_path):
     report = reproduce(tmp_path, only=["3.12"])
-    for name in ("fig3_12a.png", "fig3_12b.png", "fig3_12c.png", "fig3_12d.png",
-                 "summary.md", "summary.json"):
+    for name in (
+        "fig3_12a.png",
+        "fig3_12b.png",
+        "fig3_12c.png",
+        "fig3_12d.png",
+        "summary.md",
+        "summary.json",
+    ):
         assert (tmp_path / name).stat().st_size > 100
     assert all(r["holds"] for r in report["rows"])
     with pytest.raises(rd.InputError, match="unknown figure"):

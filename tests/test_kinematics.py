@@ -12,8 +12,9 @@ PANDA_D = [0.333, 0, 0.316, 0, 0.384, 0, 0]
 PANDA_ALPHA = [0, -np.pi / 2, np.pi / 2, np.pi / 2, -np.pi / 2, np.pi / 2, np.pi / 2]
 
 
-def _se3(R=np.eye(3), p=np.zeros(3)):
-    return pin.SE3(np.asarray(R, float), np.asarray(p, float))
+def _se3(R=None, p=None):
+    R = np.eye(3) if R is None else np.asarray(R, float)
+    return pin.SE3(R, np.zeros(3) if p is None else np.asarray(p, float))
 
 
 def _rx(a):
@@ -40,8 +41,10 @@ def pin_chain(placements, tip):
 
 def pin_panda():
     # Craig: joint i placed by Rx(alpha_i) Tx(a_i) Tz(d_i) in the previous joint's frame
-    return pin_chain([_rx(al) * _tx(a) * _tz(d) for a, d, al in
-                      zip(PANDA_A, PANDA_D, PANDA_ALPHA, strict=True)], _tz(0.107))
+    return pin_chain(
+        [_rx(al) * _tx(a) * _tz(d) for a, d, al in zip(PANDA_A, PANDA_D, PANDA_ALPHA, strict=True)],
+        _tz(0.107),
+    )
 
 
 def pin_standard(a, alpha, d):

@@ -14,9 +14,13 @@ def rand_rot(rng):
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def compiled_error(R, Rd, form):
@@ -100,8 +104,9 @@ def test_desired_rates_match_finite_differences():
     rng = np.random.default_rng(6)
     for mode in ("linear", "slerp"):
         R0, R1 = rand_rot(rng), rand_rot(rng)
-        path = Path.waypoints([0, 1.0, 2.5], [np.zeros(3), np.ones(3), [2, 0, 1]],
-                              [R0, R1, R0], mode=mode)
+        path = Path.waypoints(
+            [0, 1.0, 2.5], [np.zeros(3), np.ones(3), [2, 0, 1]], [R0, R1, R0], mode=mode
+        )
         h = 1e-6
         for t in (0.1, 0.5, 0.93, 1.7):
             p, R, v, w = path(t)

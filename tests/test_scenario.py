@@ -28,6 +28,7 @@ def _set(path, value):
         for k in path[:-1]:
             node = node[k]
         node[path[-1]] = value
+
     return edit
 
 
@@ -37,41 +38,70 @@ def _del(path):
         for k in path[:-1]:
             node = node[k]
         del node[path[-1]]
+
     return edit
 
 
 CASES = [
     ("unknown top-level key", _set(["colour"], "red"), r"^colour: unknown key$"),
-    ("unknown nested key", _set(["tasks", "position", "wieght"], 1.0),
-     r"^tasks\.position\.wieght: unknown key$"),
-    ("negative weight", _set(["tasks", "position", "weight"], -1.0),
-     r"^tasks\.position\.weight: must be >= 0"),
+    (
+        "unknown nested key",
+        _set(["tasks", "position", "wieght"], 1.0),
+        r"^tasks\.position\.wieght: unknown key$",
+    ),
+    (
+        "negative weight",
+        _set(["tasks", "position", "weight"], -1.0),
+        r"^tasks\.position\.weight: must be >= 0",
+    ),
     ("wrong type", _set(["dt"], "fast"), r"^dt: must be a number"),
     ("non-finite", _set(["dt"], float("nan")), r"^dt: must be finite"),
     ("non-positive step", _set(["dt"], 0.0), r"^dt: must be > 0"),
-    ("wrong shape", _set(["path", "start", "position"], [1.0, 2.0]),
-     r"^path\.start\.position: must have shape \(3,\)"),
-    ("not a rotation", _set(["path", "start", "rotation"], [[1, 0, 0], [0, 1, 0], [0, 0, 2]]),
-     r"path\.start\.rotation is not a rotation matrix"),
+    (
+        "wrong shape",
+        _set(["path", "start", "position"], [1.0, 2.0]),
+        r"^path\.start\.position: must have shape \(3,\)",
+    ),
+    (
+        "not a rotation",
+        _set(["path", "start", "rotation"], [[1, 0, 0], [0, 1, 0], [0, 0, 2]]),
+        r"path\.start\.rotation is not a rotation matrix",
+    ),
     ("unknown robot", _set(["robot"], "r2d2"), r"^robot: unknown robot 'r2d2'"),
     ("unknown choice", _set(["damping", "mode"], "magic"), r"^damping\.mode: must be one of"),
     ("bad units", _set(["units"], "inch"), r"^units: must be one of"),
     ("missing robot", _del(["robot"]), r"^robot: missing$"),
-    ("time not increasing", _set(["path", "waypoints"], [{"time": 1.0}, {"time": 0.5}]),
-     r"^path\.waypoints\[1\]\.time: must increase"),
-    ("unreachable target", _set(["path", "waypoints"], [{"time": 1.0,
-                                                         "position": [9000.0, 0.0, 0.0]}]),
-     r"^path\.waypoints\[0\]\.position: out of reach"),
+    (
+        "time not increasing",
+        _set(["path", "waypoints"], [{"time": 1.0}, {"time": 0.5}]),
+        r"^path\.waypoints\[1\]\.time: must increase",
+    ),
+    (
+        "unreachable target",
+        _set(["path", "waypoints"], [{"time": 1.0, "position": [9000.0, 0.0, 0.0]}]),
+        r"^path\.waypoints\[0\]\.position: out of reach",
+    ),
     ("wrong initial q", _set(["initial"], {"q": [0.0, 1.0]}), r"^initial\.q: must have shape"),
-    ("obstacle task without obstacles", _set(["tasks", "obstacles"], {"weight": 1.0}),
-     r"^tasks\.obstacles: no \[\[obstacles\]\]"),
-    ("bad obstacle kind", _set(["obstacles"], [{"kind": "cube", "radius": 1.0}]),
-     r"^obstacles\[0\]\.kind: must be one of"),
-    ("negative radius", _set(["obstacles"], [{"kind": "sphere", "radius": -1.0,
-                                             "center": [0, 0, 0]}]),
-     r"^obstacles\[0\]\.radius: must be >= 0"),
-    ("joint index", _set(["tasks", "joint_limits"], {"joints": [9], "weight": 1.0}),
-     r"^tasks\.joint_limits\.joints: must list joints 1\.\.7"),
+    (
+        "obstacle task without obstacles",
+        _set(["tasks", "obstacles"], {"weight": 1.0}),
+        r"^tasks\.obstacles: no \[\[obstacles\]\]",
+    ),
+    (
+        "bad obstacle kind",
+        _set(["obstacles"], [{"kind": "cube", "radius": 1.0}]),
+        r"^obstacles\[0\]\.kind: must be one of",
+    ),
+    (
+        "negative radius",
+        _set(["obstacles"], [{"kind": "sphere", "radius": -1.0, "center": [0, 0, 0]}]),
+        r"^obstacles\[0\]\.radius: must be >= 0",
+    ),
+    (
+        "joint index",
+        _set(["tasks", "joint_limits"], {"joints": [9], "weight": 1.0}),
+        r"^tasks\.joint_limits\.joints: must list joints 1\.\.7",
+    ),
 ]
 
 
@@ -97,11 +127,32 @@ def test_cli_bad_file_exits_2_with_one_line(tmp_path, capsys):
 
 def test_cli_run_writes_log_with_the_required_columns(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", str(scenario_dir() / "fig3_12ab.toml"), "--out", str(out), "--quiet",
-                 "--no-replay"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(scenario_dir() / "fig3_12ab.toml"),
+                "--out",
+                str(out),
+                "--quiet",
+                "--no-replay",
+            ]
+        )
+        == 0
+    )
     log = read_log(out / "log.csv")
-    for col in ["t", *[f"q{i}" for i in range(1, 8)], *[f"qd{i}" for i in range(1, 8)],
-                "px", "py", "pz", "ep_norm", "eo_norm", "cond", "wv"]:
+    for col in [
+        "t",
+        *[f"q{i}" for i in range(1, 8)],
+        *[f"qd{i}" for i in range(1, 8)],
+        "px",
+        "py",
+        "pz",
+        "ep_norm",
+        "eo_norm",
+        "cond",
+        "wv",
+    ]:
         assert col in log
     assert len(log["t"]) == 201 and np.isclose(log["t"][-1], 2.0)
     # the logged position is the forward kinematics of the logged joints

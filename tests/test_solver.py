@@ -45,13 +45,16 @@ def test_vanishing_damping_recovers_exact_solution():
     J = rng.normal(size=(6, 7))
     x = rng.normal(size=6)
     exact = np.linalg.pinv(J) @ x
-    errs = [np.linalg.norm(rd.solve(cfg, [ConstTask(J, x, np.ones(6))], rd.FixedDamping(lam))
-                           - exact) for lam in (1e-3, 1e-5, 1e-7)]
+    errs = [
+        np.linalg.norm(rd.solve(cfg, [ConstTask(J, x, np.ones(6))], rd.FixedDamping(lam)) - exact)
+        for lam in (1e-3, 1e-5, 1e-7)
+    ]
     # the damped solution converges to J^+ x linearly in the damping
     assert 70 < errs[0] / errs[1] < 130 and 70 < errs[1] / errs[2] < 130
     assert errs[2] < 1e-4
-    assert np.allclose(J @ rd.solve(cfg, [ConstTask(J, x, np.ones(6))], rd.FixedDamping(1e-9)),
-                       x, atol=1e-6)
+    assert np.allclose(
+        J @ rd.solve(cfg, [ConstTask(J, x, np.ones(6))], rd.FixedDamping(1e-9)), x, atol=1e-6
+    )
 
 
 def test_rank_deficient_without_damping_is_a_clear_error():

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from .exceptions import RedundancyError
 
@@ -20,12 +19,16 @@ def _run(args) -> int:
     sc = load_scenario(args.scenario)
     result = sc.run(progress=not args.quiet)
     summary = write_run(result, sc, args.out, replay=not args.no_replay, video=args.video)
-    print(f"{sc.name}: {len(result)} steps, max |e_P| {summary['max_ep_norm_m'] * 1000:.3f} mm, "
-          f"max |e_O| {summary['max_eo_norm_rad']:.4f} rad -> {args.out}")
+    print(
+        f"{sc.name}: {len(result)} steps, max |e_P| {summary['max_ep_norm_m'] * 1000:.3f} mm, "
+        f"max |e_O| {summary['max_eo_norm_rad']:.4f} rad -> {args.out}"
+    )
     code = 0
     if summary["penetration"]:
-        print(f"warning: the arm penetrated an obstacle or itself (min obstacle distance "
-              f"{summary['min_dmin_obstacle_m']}, min self distance {summary['min_dmin_self_m']} m)")
+        print(
+            f"warning: the arm penetrated an obstacle or itself (min obstacle distance "
+            f"{summary['min_dmin_obstacle_m']}, min self distance {summary['min_dmin_self_m']} m)"
+        )
         code = 1
     if not result.completed:
         print(f"stopped: {result.stop_reason}", file=sys.stderr)
@@ -38,8 +41,10 @@ def _reproduce(args) -> int:
 
     report = reproduce(args.out, only=args.only, progress=not args.quiet)
     bad = [r for r in report["rows"] if r["holds"] is False]
-    print(f"wrote {len(report['files'])} figures and {args.out}/summary.md "
-          f"({len(report['rows']) - len(bad)}/{len(report['rows'])} claims hold)")
+    print(
+        f"wrote {len(report['files'])} figures and {args.out}/summary.md "
+        f"({len(report['rows']) - len(bad)}/{len(report['rows'])} claims hold)"
+    )
     return 0
 
 

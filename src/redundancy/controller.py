@@ -74,18 +74,25 @@ class Controller:
             if type(task) in kinds:
                 raise InputError(f"at most one {type(task).__name__} per controller")
             if not isinstance(
-                task, PositionTask | OrientationTask | JointLimitTask | ObstacleTask
-                | SelfCollisionTask
+                task,
+                PositionTask | OrientationTask | JointLimitTask | ObstacleTask | SelfCollisionTask,
             ):
                 raise InputError(f"the compiled controller cannot run {type(task).__name__}")
             kinds[type(task)] = task
         pos, ori = kinds.get(PositionTask), kinds.get(OrientationTask)
-        jl, ob, sc = kinds.get(JointLimitTask), kinds.get(ObstacleTask), kinds.get(SelfCollisionTask)
+        jl, ob, sc = (
+            kinds.get(JointLimitTask),
+            kinds.get(ObstacleTask),
+            kinds.get(SelfCollisionTask),
+        )
         if pos is not None and ori is not None and pos.path is not ori.path:
             raise InputError("the position and orientation tasks must share one Path")
         self.obstacle_task = ob
-        self.path = (pos or ori).path if (pos or ori) else Path.hold(robot.fk(robot.home)[:3, 3],
-                                                                   robot.fk(robot.home)[:3, :3])
+        self.path = (
+            (pos or ori).path
+            if (pos or ori)
+            else Path.hold(robot.fk(robot.home)[:3, 3], robot.fk(robot.home)[:3, :3])
+        )
         prm = np.zeros(L.P_SCALARS + L.N_BLOCKS * n)
         blk = prm[L.P_SCALARS :].reshape(L.N_BLOCKS, n)
         if pos is not None:
@@ -150,8 +157,17 @@ class Controller:
         if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != self._q.shape:
             q = as_array(q, "q", self._q.shape)
         status = _step_kernel(
-            self.P, self.axes, self.bodies, self.pairs, self.segments, self.obst, self.prm,
-            q, float(t), self.ws, self.out,
+            self.P,
+            self.axes,
+            self.bodies,
+            self.pairs,
+            self.segments,
+            self.obst,
+            self.prm,
+            q,
+            float(t),
+            self.ws,
+            self.out,
         )
         if status:
             raise DivergenceError(f"step at t={t:.4f} s: {_STATUS.get(status, status)}")
@@ -183,7 +199,8 @@ class Controller:
             row[L.O_REAL : L.O_REAL + 8] = s
         if soi is not None:
             row[L.O_SOI : L.O_SOI + 8] = as_array(
-                getattr(soi, "packed", lambda: soi)(), "soi", (8,))
+                getattr(soi, "packed", lambda: soi)(), "soi", (8,)
+            )
         if velocity is not None:
             row[L.O_VEL : L.O_VEL + 3] = as_array(velocity, "velocity", (3,))
         if enabled is not None:
@@ -215,8 +232,17 @@ class Controller:
         out = []
         kinds = {L.C_JL: "joint", L.C_OBST: "obstacle", L.C_SELF: "self"}
         for row in self.crit[: int(self.diag[L.D_NACT])]:
-            out.append(Constraint(kinds[int(row[0])], int(row[1]), int(row[2]), float(row[3]),
-                                  float(row[4]), row[5:8].copy(), row[8:11].copy()))
+            out.append(
+                Constraint(
+                    kinds[int(row[0])],
+                    int(row[1]),
+                    int(row[2]),
+                    float(row[3]),
+                    float(row[4]),
+                    row[5:8].copy(),
+                    row[8:11].copy(),
+                )
+            )
         return out
 
 

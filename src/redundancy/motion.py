@@ -62,7 +62,9 @@ class Waypoints:
         object.__setattr__(self, "points", as_array(self.points, "waypoint points", (ts.size, 3)))
 
     def _seg(self, t: float) -> int:
-        return int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2))
+        return int(
+            np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        )
 
     def offset(self, t: float) -> np.ndarray:
         return np.array([np.interp(t, self.times, self.points[:, i]) for i in range(3)])

@@ -22,7 +22,8 @@ MODES = ("linear", "slerp")
 
 @dataclass(frozen=True, eq=False)
 class Path:
-    """A desired pose trajectory: rows of segments (see :func:`redundancy.reference.pose.segment_row`)."""
+    """A desired pose trajectory: rows of segments (see
+    :func:`redundancy.reference.pose.segment_row`)."""
 
     segments: np.ndarray
 

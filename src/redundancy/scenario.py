@@ -131,8 +131,14 @@ class Scenario:
         """Simulate; returns :class:`redundancy.simulation.SimResult`."""
         from .simulation import simulate
 
-        return simulate(self.controller, self.q0, self.duration, self.dt,
-                        max_position_error=self.max_position_error, progress=progress)
+        return simulate(
+            self.controller,
+            self.q0,
+            self.duration,
+            self.dt,
+            max_position_error=self.max_position_error,
+            progress=progress,
+        )
 
 
 def _robot(value, where: str, base_dir: FsPath) -> Robot:
@@ -155,10 +161,13 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
         path = FsPath(f) if FsPath(f).is_absolute() else base_dir / f
         dirs = t.raw("package_dirs", [])
         try:
-            robot = load_urdf_robot(path, base_link=t.string("base_link"),
-                                    tip_link=t.string("tip_link"),
-                                    package_dirs=[str(base_dir / d) for d in dirs],
-                                    bodies=t.raw("bodies", None))
+            robot = load_urdf_robot(
+                path,
+                base_link=t.string("base_link"),
+                tip_link=t.string("tip_link"),
+                package_dirs=[str(base_dir / d) for d in dirs],
+                bodies=t.raw("bodies", None),
+            )
         except RedundancyError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
         t.done()
@@ -178,8 +187,17 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
     home = t.angles("home", (n,), np.zeros(n))
     t.done()
     try:
-        return Robot.from_dh(a, alpha, d, off, convention=conv, lower=lower, upper=upper,
-                             home=home, name="scenario-dh")
+        return Robot.from_dh(
+            a,
+            alpha,
+            d,
+            off,
+            convention=conv,
+            lower=lower,
+            upper=upper,
+            home=home,
+            name="scenario-dh",
+        )
     except RedundancyError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
 
@@ -196,9 +214,13 @@ def _pose(t: Table, scale: float, fallback) -> tuple[np.ndarray, np.ndarray]:
     elif t.has("rpy_deg"):
         r, pi, y = np.radians(t.array("rpy_deg", (3,)))
         cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(pi), np.sin(pi), np.cos(y), np.sin(y)
-        R = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                      [-sp, cp * sr, cp * cr]])
+        R = np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )
     else:
         R = fallback[1]
     return p, R
@@ -213,14 +235,20 @@ def _motion(value, where: str, scale: float):
         if kind == "static":
             m = Static()
         elif kind == "linear":
-            m = Linear(t.array("velocity", (3,)) * scale, t.number("t_start", 0.0),
-                       t.number("t_stop", np.inf) if t.has("t_stop") else np.inf)
+            m = Linear(
+                t.array("velocity", (3,)) * scale,
+                t.number("t_start", 0.0),
+                t.number("t_stop", np.inf) if t.has("t_stop") else np.inf,
+            )
         elif kind == "waypoints":
             times = t.array("times", None)
             m = Waypoints(times, t.array("points", (times.size, 3)) * scale)
         else:
-            m = Periodic(t.array("amplitude", (3,)) * scale, t.number("period", positive=True),
-                         t.number("phase", 0.0))
+            m = Periodic(
+                t.array("amplitude", (3,)) * scale,
+                t.number("period", positive=True),
+                t.number("phase", 0.0),
+            )
     except ScenarioError:
         raise
     except RedundancyError as exc:
@@ -302,32 +330,47 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         Rs.append(R)
     pth.done()
     path = Path.hold(p0, R0) if len(times) == 1 else Path.waypoints(times, ps, Rs, mode)
-    duration = top.number("duration", path.duration if len(times) > 1 else None, positive=True) \
-        if top.has("duration") or len(times) > 1 else None
+    duration = (
+        top.number("duration", path.duration if len(times) > 1 else None, positive=True)
+        if top.has("duration") or len(times) > 1
+        else None
+    )
     if duration is None:
         raise ScenarioError("duration: missing (needed when the path has no waypoints)")
-    reach = float(np.sum(np.linalg.norm(np.diff(robot.frames(robot.home)[:, :3, 3], axis=0),
-                                        axis=1)))
+    reach = float(
+        np.sum(np.linalg.norm(np.diff(robot.frames(robot.home)[:, :3, 3], axis=0), axis=1))
+    )
     base = robot.frames(robot.home)[0, :3, 3]
     for k, p in enumerate(ps):
         if np.linalg.norm(p - base) > reach:
             raise ScenarioError(
                 f"path.waypoints[{k - 1}].position: out of reach ({np.linalg.norm(p - base):.3f}"
-                f" m from the base, the arm reaches at most {reach:.3f} m)")
+                f" m from the base, the arm reaches at most {reach:.3f} m)"
+            )
 
     tasks = []
     tk = top.table("tasks", {})
     try:
         if tk.has("position"):
             t = tk.table("position")
-            tasks.append(PositionTask(path, t.array("weight", None, minimum=0.0) * w_len,
-                                      t.number("gain", 0.0, minimum=0.0)))
+            tasks.append(
+                PositionTask(
+                    path,
+                    t.array("weight", None, minimum=0.0) * w_len,
+                    t.number("gain", 0.0, minimum=0.0),
+                )
+            )
             t.done()
         if tk.has("orientation"):
             t = tk.table("orientation")
-            tasks.append(OrientationTask(path, t.array("weight", None, minimum=0.0),
-                                         t.number("gain", 0.0, minimum=0.0),
-                                         t.string("form", ("sin", "angle"), "sin")))
+            tasks.append(
+                OrientationTask(
+                    path,
+                    t.array("weight", None, minimum=0.0),
+                    t.number("gain", 0.0, minimum=0.0),
+                    t.string("form", ("sin", "angle"), "sin"),
+                )
+            )
             t.done()
         if tk.has("joint_limits"):
             t = tk.table("joint_limits")
@@ -336,8 +379,9 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             weight = np.full(n, t.number("weight", minimum=0.0))
             if t.has("joints"):
                 js = t.raw("joints")
-                if not isinstance(js, list) or not all(isinstance(j, int) and 1 <= j <= n
-                                                        for j in js):
+                if not isinstance(js, list) or not all(
+                    isinstance(j, int) and 1 <= j <= n for j in js
+                ):
                     raise ScenarioError(f"tasks.joint_limits.joints: must list joints 1..{n}")
                 mask = np.zeros(n, bool)
                 mask[np.array(js) - 1] = True
@@ -345,8 +389,9 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             buf = t.angles("buffer", None, np.radians(10.0))
             lower = np.where(np.isfinite(lower), lower, -1e9)
             upper = np.where(np.isfinite(upper), upper, 1e9)
-            tasks.append(JointLimitTask(lower, upper, buf, weight,
-                                        t.number("gain", 1.0, minimum=0.0)))
+            tasks.append(
+                JointLimitTask(lower, upper, buf, weight, t.number("gain", 1.0, minimum=0.0))
+            )
             t.done()
         obstacles = [
             _obstacle(o, f"obstacles[{k}]", s) for k, o in enumerate(top.raw("obstacles", []))
@@ -355,19 +400,28 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             t = tk.table("obstacles")
             if not obstacles:
                 raise ScenarioError("tasks.obstacles: no [[obstacles]] are defined")
-            tasks.append(ObstacleTask(obstacles, t.number("weight", minimum=0.0) * w_len,
-                                      t.number("gain", 1.0, minimum=0.0),
-                                      t.string("schedule", ("fixed", "smooth"), "fixed")))
+            tasks.append(
+                ObstacleTask(
+                    obstacles,
+                    t.number("weight", minimum=0.0) * w_len,
+                    t.number("gain", 1.0, minimum=0.0),
+                    t.string("schedule", ("fixed", "smooth"), "fixed"),
+                )
+            )
             t.done()
         elif obstacles:
             # obstacles present but not avoided: still simulated and measured
             tasks.append(ObstacleTask(obstacles, 0.0, 0.0, "fixed"))
         if tk.has("self_collision"):
             t = tk.table("self_collision")
-            tasks.append(SelfCollisionTask(t.number("margin", positive=True) * s,
-                                           t.number("weight", minimum=0.0) * w_len,
-                                           t.number("gain", 1.0, minimum=0.0),
-                                           t.string("schedule", ("fixed", "smooth"), "smooth")))
+            tasks.append(
+                SelfCollisionTask(
+                    t.number("margin", positive=True) * s,
+                    t.number("weight", minimum=0.0) * w_len,
+                    t.number("gain", 1.0, minimum=0.0),
+                    t.string("schedule", ("fixed", "smooth"), "smooth"),
+                )
+            )
             t.done()
         tk.done()
         dm = top.table("damping", {})
@@ -376,10 +430,12 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             damping = FixedDamping(dm.array("value", None, 1.0, minimum=0.0))
         else:
             damping = VariableDamping(
-                dm.number("gain", minimum=0.0), dm.number("minimum", 0.0, minimum=0.0),
+                dm.number("gain", minimum=0.0),
+                dm.number("minimum", 0.0, minimum=0.0),
                 dm.number("maximum", 100.0, minimum=0.0),
                 dm.number("length", positive=True) * s if dm.has("length") else None,
-                dm.string("bound", ("svd", "gerschgorin"), "svd"))
+                dm.string("bound", ("svd", "gerschgorin"), "svd"),
+            )
         dm.done()
         book = top.raw("book", {})
         if not isinstance(book, dict):
@@ -390,5 +446,17 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         raise
     except RedundancyError as exc:
         raise ScenarioError(str(exc)) from None
-    return Scenario(name, title, description, robot, controller, q0, float(duration), dt,
-                    units, max_err, book, source)
+    return Scenario(
+        name,
+        title,
+        description,
+        robot,
+        controller,
+        q0,
+        float(duration),
+        dt,
+        units,
+        max_err,
+        book,
+        source,
+    )

@@ -57,9 +57,31 @@ def _names(n: int) -> list[str]:
         ["t"]
         + [f"q{i + 1}" for i in range(n)]
         + [f"qd{i + 1}" for i in range(n)]
-        + ["px", "py", "pz", "ep_norm", "eo_norm", "cond", "wv", "cond_scaled", "sigma_min",
-           "epx", "epy", "epz", "eox", "eoy", "eoz", "pdx", "pdy", "pdz",
-           "dmin_obstacle", "dmin_self", "qd_norm", "n_active", "penetration"]
+        + [
+            "px",
+            "py",
+            "pz",
+            "ep_norm",
+            "eo_norm",
+            "cond",
+            "wv",
+            "cond_scaled",
+            "sigma_min",
+            "epx",
+            "epy",
+            "epz",
+            "eox",
+            "eoy",
+            "eoz",
+            "pdx",
+            "pdy",
+            "pdz",
+            "dmin_obstacle",
+            "dmin_self",
+            "qd_norm",
+            "n_active",
+            "penetration",
+        ]
     )
 
 
@@ -149,8 +171,10 @@ def simulate(
                     crit[k, c, :3], crit[k, c, 3:6], crit[k, c, 6] = con.pa, con.pb, con.h
             active.append(";".join(tags))
             if max_position_error is not None and d[L.D_EPN] > max_position_error:
-                stop = (f"target out of reach at t={t:.3f} s: position error "
-                        f"{d[L.D_EPN]:.3f} m > {max_position_error} m")
+                stop = (
+                    f"target out of reach at t={t:.3f} s: position error "
+                    f"{d[L.D_EPN]:.3f} m > {max_position_error} m"
+                )
                 k += 1
                 break
             if not np.all(np.isfinite(qd)):

@@ -411,61 +411,75 @@ def _closest_segment(a, b):
 
 
 @numba.njit(cache=True)
+def _edge_candidate(best, mask, la, lb, lc, p, q, ip, iq):
+    """Keep edge pq (vertex slots ip, iq of a triangle) if it is closer to the origin."""
+    m, lp, lq = _closest_segment(p, q)
+    x = _add(_mul(p, lp), _mul(q, lq))
+    e = _dot(x, x)
+    if e < best:
+        la = lp if ip == 0 else 0.0
+        lb = lp if ip == 1 else (lq if iq == 1 else 0.0)
+        lc = lq if iq == 2 else 0.0
+        mm = 0
+        if m & 1:
+            mm |= 1 << ip
+        if m & 2:
+            mm |= 1 << iq
+        return e, mm, la, lb, lc
+    return best, mask, la, lb, lc
+
+
+@numba.njit(cache=True)
 def _closest_triangle(a, b, c):
     """Closest point of triangle abc to the origin: (mask, la, lb, lc).
 
-    Voronoi-region walk (vertex, edge, then face regions); a degenerate (flat) triangle falls
-    back to the best of its edges.
+    Projects the origin on the plane, then reads barycentric coordinates as signed areas in
+    the coordinate plane where the triangle's projection is largest (well conditioned even
+    for slivers, unlike products of dot products). If the projection falls outside, the
+    answer is on one of the edges it lies beyond. Flat triangles use their three edges.
     """
     ab = _sub(b, a)
     ac = _sub(c, a)
-    d1 = -_dot(ab, a)
-    d2 = -_dot(ac, a)
-    if d1 <= 0.0 and d2 <= 0.0:
-        return 1, 1.0, 0.0, 0.0
-    d3 = -_dot(ab, b)
-    d4 = -_dot(ac, b)
-    if d3 >= 0.0 and d4 <= d3:
-        return 2, 0.0, 1.0, 0.0
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        den = d1 - d3
-        t = d1 / den if den > 0.0 else 0.0
-        return 3, 1.0 - t, t, 0.0
-    d5 = -_dot(ab, c)
-    d6 = -_dot(ac, c)
-    if d6 >= 0.0 and d5 <= d6:
-        return 4, 0.0, 0.0, 1.0
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        den = d2 - d6
-        t = d2 / den if den > 0.0 else 0.0
-        return 5, 1.0 - t, 0.0, t
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
-        den = (d4 - d3) + (d5 - d6)
-        t = (d4 - d3) / den if den > 0.0 else 0.0
-        return 6, 0.0, 1.0 - t, t
-    den = va + vb + vc  # = |ab x ac|^2
-    if den > _ZERO_EPS2 * 1e4 * _dot(ab, ab) * _dot(ac, ac) and den > 0.0:
-        v = vb / den
-        w = vc / den
-        return 7, 1.0 - v - w, v, w
-    # flat triangle: best edge
-    m1, l1a, l1b = _closest_segment(a, b)
-    m2, l2a, l2c = _closest_segment(a, c)
-    m3, l3b, l3c = _closest_segment(b, c)
-    p1 = _add(_mul(a, l1a), _mul(b, l1b))
-    p2 = _add(_mul(a, l2a), _mul(c, l2c))
-    p3 = _add(_mul(b, l3b), _mul(c, l3c))
-    e1 = _dot(p1, p1)
-    e2 = _dot(p2, p2)
-    e3 = _dot(p3, p3)
-    if e1 <= e2 and e1 <= e3:
-        return _remap(m1, 0, 1, 2), l1a, l1b, 0.0
-    if e2 <= e3:
-        return _remap(m2, 0, 2, 1), l2a, 0.0, l2c
-    return _remap(m3, 1, 2, 0), 0.0, l3b, l3c
+    n = _cross(ab, ac)
+    nn = _dot(n, n)
+    if nn > 0.0 and nn > 1e-20 * _dot(ab, ab) * _dot(ac, ac):
+        p = _mul(n, _dot(a, n) / nn)
+        # drop the axis k where |n_k| is largest; (i, j, k) cyclic so mu = n_k
+        ax = abs(n[0])
+        ay = abs(n[1])
+        az = abs(n[2])
+        if ax >= ay and ax >= az:
+            i, j, k = 1, 2, 0
+        elif ay >= az:
+            i, j, k = 2, 0, 1
+        else:
+            i, j, k = 0, 1, 2
+        ca = (b[i] - p[i]) * (c[j] - p[j]) - (b[j] - p[j]) * (c[i] - p[i])
+        cb = (c[i] - p[i]) * (a[j] - p[j]) - (c[j] - p[j]) * (a[i] - p[i])
+        cc = (a[i] - p[i]) * (b[j] - p[j]) - (a[j] - p[j]) * (b[i] - p[i])
+        mu = n[k]
+        oa = ca * mu >= 0.0
+        ob = cb * mu >= 0.0
+        oc = cc * mu >= 0.0
+        if oa and ob and oc:
+            tot = ca + cb + cc
+            return 7, ca / tot, cb / tot, cc / tot
+    else:
+        oa = False
+        ob = False
+        oc = False
+    best = _INF
+    mask = 1
+    la = 1.0
+    lb = 0.0
+    lc = 0.0
+    if not oc:
+        best, mask, la, lb, lc = _edge_candidate(best, mask, la, lb, lc, a, b, 0, 1)
+    if not ob:
+        best, mask, la, lb, lc = _edge_candidate(best, mask, la, lb, lc, a, c, 0, 2)
+    if not oa:
+        best, mask, la, lb, lc = _edge_candidate(best, mask, la, lb, lc, b, c, 1, 2)
+    return mask, la, lb, lc
 
 
 @numba.njit(cache=True)
@@ -753,22 +767,24 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
         nrm = _cross(
             _sub((vw[1, 0], vw[1, 1], vw[1, 2]), w0), _sub((vw[2, 0], vw[2, 1], vw[2, 2]), w0)
         )
-        nrm = _div(nrm, math.sqrt(_dot(nrm, nrm)))
-        flat_n = nrm
-        sp = _cyl_support(ca, ua, hha, ra, nrm)
-        wp = _sub(sp, _cyl_support(cb, ub, hhb, rb, _neg(nrm)))
-        sm = _cyl_support(ca, ua, hha, ra, _neg(nrm))
-        wm = _sub(sm, _cyl_support(cb, ub, hhb, rb, nrm))
-        hp = _dot(nrm, _sub(wp, w0))
-        hm = -_dot(nrm, _sub(wm, w0))
-        if hp > eps or hm > eps:
-            if hp >= hm:
-                _set3(vw[3], 0, wp)
-                _set3(va[3], 0, sp)
-            else:
-                _set3(vw[3], 0, wm)
-                _set3(va[3], 0, sm)
-            nv = 4
+        ln = math.sqrt(_dot(nrm, nrm))
+        if ln > 0.0:
+            nrm = _div(nrm, ln)
+            flat_n = nrm
+            sp = _cyl_support(ca, ua, hha, ra, nrm)
+            wp = _sub(sp, _cyl_support(cb, ub, hhb, rb, _neg(nrm)))
+            sm = _cyl_support(ca, ua, hha, ra, _neg(nrm))
+            wm = _sub(sm, _cyl_support(cb, ub, hhb, rb, nrm))
+            hp = _dot(nrm, _sub(wp, w0))
+            hm = -_dot(nrm, _sub(wm, w0))
+            if hp > eps or hm > eps:
+                if hp >= hm:
+                    _set3(vw[3], 0, wp)
+                    _set3(va[3], 0, sp)
+                else:
+                    _set3(vw[3], 0, wm)
+                    _set3(va[3], 0, sm)
+                nv = 4
     if nv < 4:
         # a - b is flat (or thinner): the origin lies on it, touching with zero depth
         n = _orient(flat_n, dc)

@@ -264,11 +264,15 @@ def step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         W[j, 0] = bodies[j, 1]
         for rr in range(3):
             W[j, 1 + rr] = (
-                T[rr, 0] * bodies[j, 2] + T[rr, 1] * bodies[j, 3] + T[rr, 2] * bodies[j, 4]
+                T[rr, 0] * bodies[j, 2]
+                + T[rr, 1] * bodies[j, 3]
+                + T[rr, 2] * bodies[j, 4]
                 + T[rr, 3]
             )
             W[j, 4 + rr] = (
-                T[rr, 0] * bodies[j, 5] + T[rr, 1] * bodies[j, 6] + T[rr, 2] * bodies[j, 7]
+                T[rr, 0] * bodies[j, 5]
+                + T[rr, 1] * bodies[j, 6]
+                + T[rr, 2] * bodies[j, 7]
                 + T[rr, 3]
             )
         W[j, 7] = bodies[j, 8]
@@ -306,8 +310,9 @@ def step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
                 for i in range(n):
                     r[i] = 0.0
                 _point_row(Z, O, link, dres[1:4], u, 1.0, r)
-                zr = -okg * h - (u[0] * ob[L.O_VEL] + u[1] * ob[L.O_VEL + 1]
-                                 + u[2] * ob[L.O_VEL + 2])
+                zr = -okg * h - (
+                    u[0] * ob[L.O_VEL] + u[1] * ob[L.O_VEL + 1] + u[2] * ob[L.O_VEL + 2]
+                )
                 _add_row(A, b, r, w, zr, n)
                 _crit(crit, nact, L.C_OBST, j, k, h, w, dres[1:4], dres[4:7])
                 nact += 1

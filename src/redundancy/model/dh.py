@@ -79,6 +79,7 @@ def dh_chain(
             P[i + 1] = rot_z(off[i]) @ trans(0, 0, d_[i]) @ trans(a_[i], 0, 0) @ rot_x(al[i])
         P[n] = P[n] @ tip
     elif convention == "modified":
+
         def pre(i: int) -> np.ndarray:
             return rot_x(al[i]) @ trans(a_[i], 0, 0) @ trans(0, 0, d_[i]) @ rot_z(off[i])
 

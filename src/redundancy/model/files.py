@@ -15,8 +15,18 @@ import numpy as np
 from ..exceptions import ModelError
 
 KINDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
-TOP_KEYS = {"name", "description", "dh", "limits", "home", "bodies", "self_pairs",
-            "characteristic_length", "tip", "base"}
+TOP_KEYS = {
+    "name",
+    "description",
+    "dh",
+    "limits",
+    "home",
+    "bodies",
+    "self_pairs",
+    "characteristic_length",
+    "tip",
+    "base",
+}
 
 
 def _angles(table: dict, key: str, where: str, n: int | None = None, default=None) -> np.ndarray:
@@ -46,7 +56,12 @@ def auto_self_pairs(bodies: np.ndarray, skip_links: int = 1) -> np.ndarray:
     links = bodies[:, 0].astype(int)
     m = len(links)
     return np.array(
-        [(i, j) for i in range(m) for j in range(i + 1, m) if abs(links[i] - links[j]) > skip_links],
+        [
+            (i, j)
+            for i in range(m)
+            for j in range(i + 1, m)
+            if abs(links[i] - links[j]) > skip_links
+        ],
         dtype=np.int64,
     ).reshape(-1, 2)
 
@@ -94,17 +109,26 @@ def load_robot_file(path: str | Path):
         rows.append(row)
     bodies = np.array(rows, dtype=float).reshape(-1, 9)
     sp = data.get("self_pairs", {"auto": True})
-    pairs = auto_self_pairs(bodies, int(sp.get("skip_links", 1))) if sp.get("auto") else np.zeros(
-        (0, 2), dtype=np.int64)
+    pairs = (
+        auto_self_pairs(bodies, int(sp.get("skip_links", 1)))
+        if sp.get("auto")
+        else np.zeros((0, 2), dtype=np.int64)
+    )
     drop = {tuple(sorted(p)) for p in sp.get("exclude", [])}
     add = [tuple(sorted(p)) for p in sp.get("include", [])]
     pairs = [tuple(p) for p in pairs.tolist() if tuple(p) not in drop] + add
     pairs = np.array(sorted(set(pairs)), dtype=np.int64).reshape(-1, 2)
     try:
         return Robot.from_dh(
-            a, alpha, d, offset,
+            a,
+            alpha,
+            d,
+            offset,
             convention=dh.get("convention", "standard"),
-            lower=lower, upper=upper, velocity=velocity, home=home,
+            lower=lower,
+            upper=upper,
+            velocity=velocity,
+            home=home,
             base=_transform(data["base"], "base") if "base" in data else None,
             tip=_transform(data["tip"], "tip") if "tip" in data else None,
             name=data.get("name", path.stem),

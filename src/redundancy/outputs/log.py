@@ -75,6 +75,7 @@ def run_summary(result, scenario=None) -> dict:
 
 def write_summary(summary: dict, path: str | Path) -> Path:
     """Write a summary dict as JSON (inf and NaN become null)."""
+
     def clean(v):
         if isinstance(v, float) and not np.isfinite(v):
             return None

@@ -44,8 +44,12 @@ class Configuration:
         out = np.empty((b.shape[0], 8))
         for j, row in enumerate(b):
             T = self.frames[int(row[0])]
-            out[j] = [row[1], *(T[:3, :3] @ row[2:5] + T[:3, 3]),
-                      *(T[:3, :3] @ row[5:8] + T[:3, 3]), row[8]]
+            out[j] = [
+                row[1],
+                *(T[:3, :3] @ row[2:5] + T[:3, 3]),
+                *(T[:3, :3] @ row[5:8] + T[:3, 3]),
+                row[8],
+            ]
         return out
 
 

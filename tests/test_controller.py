@@ -1,0 +1,157 @@
+"""The compiled Controller equals the plain-numpy task solve, and allocates nothing."""
+
+import itertools
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import redundancy as rd
+from redundancy.geometry import Capsule, Cylinder, Sphere
+
+MIXES = [
+    ("position",),
+    ("position", "orientation"),
+    ("position", "orientation", "joints"),
+    ("position", "obstacles"),
+    ("position", "orientation", "self"),
+    ("position", "orientation", "joints", "obstacles", "self"),
+    ("orientation", "obstacles", "self"),
+]
+DAMPINGS = {
+    "fixed": lambda: rd.FixedDamping(np.linspace(0.5, 2.0, 7)),
+    "svd": lambda: rd.VariableDamping(0.3, 0.01, 20.0),
+    "gerschgorin": lambda: rd.VariableDamping(0.3, 0.01, 20.0, bound="gerschgorin"),
+}
+
+
+def make_tasks(robot, mix, rng, schedule):
+    T0 = robot.fk(robot.home)
+    path = rd.Path.linear(
+        T0[:3, 3],
+        T0[:3, :3],
+        T0[:3, 3] + [0.1, -0.05, 0.08],
+        T0[:3, :3] @ np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]]),
+        2.0,
+    )
+    tasks = []
+    if "position" in mix:
+        tasks.append(rd.PositionTask(path, [1e5, 2e5, 3e5], 5.0))
+    if "orientation" in mix:
+        tasks.append(rd.OrientationTask(path, [5.0, 10.0, 20.0], 4.0, form="angle"))
+    if "joints" in mix:
+        tasks.append(rd.JointLimitTask(robot.home - 0.1, robot.home + 0.1, 0.3, 500.0, 3.0))
+    if "obstacles" in mix:
+        W = robot.bodies_world(robot.home)
+        obs = []
+        for shape in (Sphere, Capsule, Cylinder):
+            j = rng.integers(2, W.shape[0])
+            c = 0.5 * (W[j, 1:4] + W[j, 4:7]) + rng.normal(size=3) * 0.05
+            ax = rng.normal(size=3) * 0.05
+            s = Sphere(c, 0.04) if shape is Sphere else shape(c - ax, c + ax, 0.03)
+            obs.append(
+                rd.MovingObstacle(s, soi_margin=0.1, motion=rd.Linear(rng.normal(size=3) * 0.1))
+            )
+        tasks.append(rd.ObstacleTask(obs, 3e4, 2.0, schedule))
+    if "self" in mix:
+        tasks.append(rd.SelfCollisionTask(0.4, 2e4, 1.5, schedule))
+    return tasks
+
+
+@pytest.mark.parametrize("robot_name", ["rediestro", "panda"])
+@pytest.mark.parametrize("mix", MIXES, ids=["+".join(m) for m in MIXES])
+def test_step_equals_numpy_reference(robot_name, mix):
+    robot = rd.robots.load(robot_name)
+    rng = np.random.default_rng(abs(hash((robot_name, mix))) % 2**32)
+    for damping_name, schedule in itertools.product(DAMPINGS, ("fixed", "smooth")):
+        tasks = make_tasks(robot, mix, rng, schedule)
+        damping = DAMPINGS[damping_name]()
+        ctrl = rd.Controller(robot, tasks, damping)
+        active = 0
+        for _ in range(6):
+            q = robot.home + rng.normal(size=robot.n) * 0.15
+            t = rng.uniform(0, 2.5)
+            ctrl.update_obstacles(t)
+            qd = ctrl.step(q, t).copy()
+            ref = rd.solve(rd.Configuration(robot, q), tasks, damping, t)
+            scale = max(1.0, np.abs(ref).max())
+            assert np.allclose(qd, ref, rtol=0, atol=1e-12 * scale), (damping_name, schedule)
+            active += int(ctrl.value("n_active"))
+        if any(m in mix for m in ("joints", "obstacles", "self")):
+            assert active > 0, "the additional tasks were never active: the test checks nothing"
+
+
+def test_diagnostics_match_reference():
+    robot = rd.robots.rediestro()
+    rng = np.random.default_rng(7)
+    tasks = make_tasks(robot, ("position", "orientation", "obstacles", "self"), rng, "fixed")
+    ctrl = rd.Controller(robot, tasks, rd.FixedDamping(1.0))
+    q = robot.home + 0.05
+    ctrl.update_obstacles(0.7)
+    ctrl.step(q, 0.7)
+    cfg = rd.Configuration(robot, q)
+    assert np.allclose(ctrl.position_error, tasks[0].error(cfg, 0.7), atol=1e-14)
+    assert np.allclose(ctrl.orientation_error, tasks[1].error(cfg, 0.7), atol=1e-14)
+    assert np.isclose(ctrl.value("dmin_obstacle"), tasks[2].min_distance(cfg, 0.7), atol=1e-12)
+    from redundancy.tasks.self_collision import min_self_distance
+
+    assert np.isclose(ctrl.value("dmin_self"), min_self_distance(cfg), atol=1e-12)
+    s = np.linalg.svd(robot.jacobian(q), compute_uv=False)
+    assert np.isclose(ctrl.value("cond"), s[0] / s[-1], rtol=1e-10)
+    ref_active = sum(len(t.terms(cfg, 0.7).info) for t in tasks[2:])
+    assert ctrl.value("n_active") == ref_active == len(ctrl.active())
+
+
+def test_step_reuses_buffers_and_does_not_allocate():
+    robot = rd.robots.rediestro()
+    rng = np.random.default_rng(8)
+    tasks = make_tasks(
+        robot, ("position", "orientation", "joints", "obstacles", "self"), rng, "smooth"
+    )
+    ctrl = rd.Controller(robot, tasks, rd.VariableDamping(0.3, 0.0, 20.0))
+    q = robot.home.copy()
+    first = ctrl.step(q, 0.1)
+    assert ctrl.step(q, 0.2) is first  # the same output buffer every step
+    assert first.base is ctrl.out or first.base is ctrl.out.base
+    for _ in range(200):
+        ctrl.step(q, 0.3)
+    tracemalloc.start()
+    before = tracemalloc.take_snapshot()
+    for _ in range(5000):
+        ctrl.step(q, 0.3)
+    after = tracemalloc.take_snapshot()
+    tracemalloc.stop()
+    grown = sum(s.size_diff for s in after.compare_to(before, "filename") if s.size_diff > 0)
+    assert grown < 4096, f"{grown} bytes allocated over 5000 steps"
+
+
+def test_bad_inputs_to_controller():
+    robot = rd.robots.panda()
+    with pytest.raises(rd.InputError, match="q must have shape"):
+        rd.Controller(robot, []).step(np.zeros(3))
+    with pytest.raises(rd.DivergenceError, match="NaN"):
+        rd.Controller(robot, []).step(np.full(7, np.nan))
+    T = robot.fk(robot.home)
+    p = rd.Path.hold(T[:3, 3], T[:3, :3])
+    with pytest.raises(rd.InputError, match="at most one PositionTask"):
+        rd.Controller(robot, [rd.PositionTask(p), rd.PositionTask(p)])
+    with pytest.raises(rd.InputError, match="position weight must be >= 0"):
+        rd.PositionTask(p, -1.0)
+    with pytest.raises(rd.InputError, match="share one Path"):
+        rd.Controller(
+            robot, [rd.PositionTask(p), rd.OrientationTask(rd.Path.hold(T[:3, 3], T[:3, :3]))]
+        )
+
+
+def test_set_obstacle_from_a_sensor_moves_it():
+    robot = rd.robots.rediestro()
+    W = robot.bodies_world(robot.home)
+    c = 0.5 * (W[8, 1:4] + W[8, 4:7])
+    ob = rd.MovingObstacle(Sphere(c + [0, 1.0, 0], 0.05), soi_margin=0.05)
+    ctrl = rd.Controller(robot, [rd.ObstacleTask([ob], 1e4)])
+    ctrl.step(robot.home, 0.0)
+    assert ctrl.value("n_obstacle") == 0
+    ctrl.set_obstacle(0, shape=Sphere(c + [0, 0.12, 0], 0.05), velocity=[0, -0.1, 0])
+    ctrl.step(robot.home, 0.0)
+    assert ctrl.value("n_obstacle") >= 1
+    assert ctrl.value("dmin_obstacle") < 0.2
