@@ -548,3 +548,28 @@ def test_page_play(browser: DevTools, run: Any) -> None:
     state = browser.eval("window.replayState()")
     assert state["playing"] is False and state["index"] > 0
     assert _changed_fraction(first, browser.screenshot()) > 0.005
+
+
+def test_cli_replay_frames_match_the_log(browser: DevTools, tmp_path: Path) -> None:
+    """A real `redundancy run`: the page's frames at a chosen time equal robot.frames(q(t))
+    with q read back from log.csv (not from the code path that built the page)."""
+    import redundancy as rd
+    from redundancy.cli import main
+    from redundancy.outputs.log import read_log
+    from redundancy.reproduce import scenario_dir
+
+    out = tmp_path / "run"
+    assert (
+        main(["run", str(scenario_dir() / "fig3_17_w1e-2.toml"), "--out", str(out), "--quiet"]) == 0
+    )
+    log = read_log(out / "log.csv")
+    browser.open((out / "replay.html").as_uri())
+    robot = rd.robots.rediestro()
+    for k in (0, 150, len(log["t"]) - 1):
+        state = _set_time(browser, float(log["t"][k]))
+        idx = browser.eval(f"REPLAY_DATA.sample_index[{state['index']}]")
+        q = np.array([log[f"q{i}"][idx] for i in range(1, 8)])
+        page = np.array(browser.eval(f"REPLAY_DATA.frames[{state['index']}]"))
+        np.testing.assert_allclose(page, robot.frames(q), atol=1e-8)  # log keeps 10 digits
+    n_obst = browser.eval("REPLAY_DATA.obstacles[0].length")
+    assert n_obst == 1

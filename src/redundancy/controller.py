@@ -16,6 +16,23 @@ import numpy as np
 
 from ._validate import as_array, as_scalar
 from .compiled import layout as L
+from .compiled.step import (
+    I_AXES,
+    I_BODIES,
+    I_K,
+    I_LEN,
+    I_M,
+    I_N,
+    I_O,
+    I_OBST,
+    I_OUT,
+    I_P,
+    I_PAIRS,
+    I_PATH,
+    I_PRM,
+    I_S,
+    I_WS,
+)
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError
@@ -31,6 +48,7 @@ from .tasks import (
 from .tasks.obstacles import obstacle_rows
 from .tasks.orientation import FORMS
 
+_F64 = np.dtype(np.float64)
 _STATUS = {
     1: "the system matrix A is not positive definite (no damping and a rank-deficient task)",
     2: "the joint rates are not finite",
@@ -132,20 +150,45 @@ class Controller:
             prm[L.P_SON] = 1.0
             prm[L.P_SMARGIN], prm[L.P_SW], prm[L.P_SK] = sc.margin, sc.weight, sc.gain
             prm[L.P_SMODE] = 1 if sc.schedule == "smooth" else 0
-        self.prm = prm
-        self.obst = obstacle_rows(obstacles, 0.0) if obstacles else np.zeros((0, L.OBST))
-        self.pairs = np.ascontiguousarray(robot.self_pairs, dtype=np.int64).reshape(-1, 2)
-        self.bodies = np.ascontiguousarray(robot.bodies, dtype=np.float64)
-        self.P = np.ascontiguousarray(robot.P)
-        self.axes = np.ascontiguousarray(robot.axes)
-        self.segments = np.ascontiguousarray(self.path.segments)
-        self.ws = np.zeros(int(L.ws_size(n, m)))
-        o, k = self.obst.shape[0], self.pairs.shape[0]
-        self.out = np.zeros(L.out_size(n, m, o, k))
+        self._prm0 = prm
+        self._pairs0 = np.ascontiguousarray(robot.self_pairs, dtype=np.int64).reshape(-1, 2)
+        obst = obstacle_rows(obstacles, 0.0) if obstacles else np.zeros((0, L.OBST))
+        self._pack(self.path.segments, obst)
+
+    def _pack(self, segments: np.ndarray, obst: np.ndarray) -> None:
+        """Lay every array of the step into one float buffer and one int index (see
+        :func:`redundancy.compiled.step.step`); the attributes below are views into it."""
+        robot = self.robot
+        n, m = robot.n, robot.bodies.shape[0]
+        o, k = obst.shape[0], self._pairs0.shape[0]
+        parts = [
+            ("P", robot.P),
+            ("axes", robot.axes),
+            ("bodies", robot.bodies),
+            ("segments", segments),
+            ("obst", obst),
+            ("prm", getattr(self, "prm", self._prm0).copy()),
+            ("ws", np.zeros(int(L.ws_size(n, m)))),
+            ("out", np.zeros(L.out_size(n, m, o, k))),
+        ]
+        sizes = [np.asarray(a).size for _, a in parts]
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        buf = np.zeros(int(offsets[-1]))
+        idx = np.zeros(I_LEN + 2 * k, dtype=np.int64)
+        idx[[I_N, I_M, I_O, I_K, I_S]] = n, m, o, k, segments.shape[0]
+        for j, slot in enumerate((I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT)):
+            idx[slot] = offsets[j]
+        idx[I_PAIRS] = I_LEN
+        idx[I_LEN:] = self._pairs0.ravel()
+        for (name, a), off, size in zip(parts, offsets[:-1], sizes, strict=True):
+            view = buf[off : off + size].reshape(np.shape(a))
+            view[...] = a
+            setattr(self, name, view)
+        self._buf, self._idx = buf, idx
+        self.pairs = self._pairs0
         self.qd = self.out[:n]
         self.diag = self.out[n : n + L.DIAG]
         self.crit = self.out[n + L.DIAG :].reshape(-1, L.CRIT)
-        self._q = np.zeros(n)
 
     # ------------------------------------------------------------------ stepping
     def step(self, q, t: float = 0.0) -> np.ndarray:
@@ -154,21 +197,11 @@ class Controller:
         The result is a view into the controller's buffer, overwritten by the next step.
         Raises :class:`DivergenceError` when the rates cannot be computed.
         """
-        if type(q) is not np.ndarray or q.dtype != np.float64 or q.shape != self._q.shape:
-            q = as_array(q, "q", self._q.shape)
-        status = _step_kernel(
-            self.P,
-            self.axes,
-            self.bodies,
-            self.pairs,
-            self.segments,
-            self.obst,
-            self.prm,
-            q,
-            float(t),
-            self.ws,
-            self.out,
-        )
+        if q.__class__ is not np.ndarray or q.dtype is not _F64:
+            q = as_array(q, "q", (self.robot.n,))
+        status = _step_kernel(self._buf, self._idx, q, float(t))
+        if status == 4:
+            as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
             raise DivergenceError(f"step at t={t:.4f} s: {_STATUS.get(status, status)}")
         return self.qd
@@ -176,7 +209,7 @@ class Controller:
     def set_path(self, path: Path) -> None:
         """Replace the desired pose trajectory (the tasks keep their weights)."""
         self.path = path
-        self.segments = np.ascontiguousarray(path.segments)
+        self._pack(np.ascontiguousarray(path.segments), self.obst.copy())
 
     def set_target(self, position, rotation) -> None:
         """Hold a fixed pose (m; 3x3 rotation), e.g. for servoing from a planner."""

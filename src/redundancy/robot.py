@@ -123,6 +123,14 @@ class Robot:
             **kwargs,
         )
 
+    @classmethod
+    def from_urdf(cls, path, base_link: str, tip_link: str, package_dirs=(), bodies=None) -> Robot:
+        """Build an arm from the serial chain ``base_link`` -> ``tip_link`` of a URDF file
+        (metres, radians); see :func:`redundancy.model.urdf.load_urdf_robot`."""
+        from .model.urdf import load_urdf_robot  # needs yourdfpy; imports Robot back
+
+        return load_urdf_robot(path, base_link, tip_link, package_dirs=package_dirs, bodies=bodies)
+
     # ------------------------------------------------------------------ kinematics
     @property
     def n(self) -> int:
@@ -188,6 +196,16 @@ class Robot:
             out[j, 4:7] = T[:3, :3] @ row[5:8] + T[:3, 3]
             out[j, 7] = row[8]
         return out
+
+    def with_self_pairs(self, add=(), drop=()) -> Robot:
+        """A copy with self-collision pairs (body indices) added and/or dropped."""
+        from dataclasses import replace
+
+        drop = {tuple(sorted(map(int, p))) for p in drop}
+        pairs = [tuple(p) for p in self.self_pairs.tolist() if tuple(p) not in drop]
+        pairs += [tuple(sorted(map(int, p))) for p in add]
+        arr = np.array(sorted(set(pairs)), dtype=np.int64).reshape(-1, 2)
+        return replace(self, self_pairs=arr)
 
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """True when every joint of ``q`` is inside its limits (rad)."""

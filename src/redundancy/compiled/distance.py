@@ -194,34 +194,6 @@ def _axis(p0, p1):
     return (0.0, 0.0, 1.0), 0.0
 
 
-@numba.njit(cache=True)
-def _row_parts(row):
-    """(kind, p0, p1, radius) of a packed row; a sphere's p1 is its p0."""
-    kind = row[0]
-    p0 = (row[1], row[2], row[3])
-    if kind == SPHERE:
-        return SPHERE, p0, p0, row[7]
-    if kind == CAPSULE:
-        return CAPSULE, p0, (row[4], row[5], row[6]), row[7]
-    if kind == CYLINDER:
-        return CYLINDER, p0, (row[4], row[5], row[6]), row[7]
-    raise ValueError("unknown primitive kind (expected 0 sphere, 1 capsule, 2 cylinder)")
-
-
-@numba.njit(cache=True)
-def _write(out, d, pa, pb, n):
-    out[0] = d
-    out[1] = pa[0]
-    out[2] = pa[1]
-    out[3] = pa[2]
-    out[4] = pb[0]
-    out[5] = pb[1]
-    out[6] = pb[2]
-    out[7] = n[0]
-    out[8] = n[1]
-    out[9] = n[2]
-
-
 # ---------------------------------------------------------------------------------------------
 # closed forms: swept segments, point-cylinder
 # ---------------------------------------------------------------------------------------------
@@ -496,50 +468,50 @@ def _remap(m, i0, i1, i2):
 
 
 @numba.njit(cache=True)
-def _tetra_face(p, q, r, o, degenerate):
-    """Is the origin outside face pqr (opposite vertex o)? and the face's closest point."""
+def _beyond(p, q, r, o):
+    """Is the origin strictly on the far side of face pqr's plane from vertex o?"""
     nrm = _cross(_sub(q, p), _sub(r, p))
-    sp = -_dot(p, nrm)
-    so = _dot(_sub(o, p), nrm)
-    if not degenerate and sp * so >= 0.0:
-        return False, 0, 0.0, 0.0, 0.0, _INF
+    return (-_dot(p, nrm)) * _dot(_sub(o, p), nrm) < 0.0
+
+
+@numba.njit(cache=True)
+def _face_point(p, q, r):
     m, lp, lq, lr = _closest_triangle(p, q, r)
     x = _add(_add(_mul(p, lp), _mul(q, lq)), _mul(r, lr))
-    return True, m, lp, lq, lr, _dot(x, x)
+    return m, lp, lq, lr, _dot(x, x)
 
 
 @numba.njit(cache=True)
 def _closest_tetra(a, b, c, d):
     """Closest point of tetrahedron abcd to the origin: (mask, la, lb, lc, ld).
 
-    mask 15 means the origin is inside. A flat tetrahedron is treated as its four faces.
+    mask 15 means the origin is inside (never for a flat tetrahedron). Otherwise the best of
+    all four faces: the plane-side tests are unreliable for slivers, the minimum is not.
     """
     ab = _sub(b, a)
     ac = _sub(c, a)
     ad = _sub(d, a)
     vol = _dot(ab, _cross(ac, ad))
     lens = math.sqrt(_dot(ab, ab) * _dot(ac, ac) * _dot(ad, ad))
-    degenerate = not (abs(vol) > 1e-12 * lens)
-    best = _INF
-    mask = 15
-    w = (0.25, 0.25, 0.25, 0.25)
-    ok, m, x, y, z, e = _tetra_face(a, b, c, d, degenerate)
-    if ok and e < best:
-        best = e
-        mask = _remap(m, 0, 1, 2)
-        w = (x, y, z, 0.0)
-    ok, m, x, y, z, e = _tetra_face(a, c, d, b, degenerate)
-    if ok and e < best:
+    if abs(vol) > 1e-12 * lens and not (
+        _beyond(a, b, c, d) or _beyond(a, c, d, b) or _beyond(a, d, b, c) or _beyond(b, d, c, a)
+    ):
+        return 15, 0.25, 0.25, 0.25, 0.25
+    m, x, y, z, best = _face_point(a, b, c)
+    mask = _remap(m, 0, 1, 2)
+    w = (x, y, z, 0.0)
+    m, x, y, z, e = _face_point(a, c, d)
+    if e < best:
         best = e
         mask = _remap(m, 0, 2, 3)
         w = (x, 0.0, y, z)
-    ok, m, x, y, z, e = _tetra_face(a, d, b, c, degenerate)
-    if ok and e < best:
+    m, x, y, z, e = _face_point(a, d, b)
+    if e < best:
         best = e
         mask = _remap(m, 0, 3, 1)
         w = (x, z, 0.0, y)
-    ok, m, x, y, z, e = _tetra_face(b, d, c, a, degenerate)
-    if ok and e < best:
+    m, x, y, z, e = _face_point(b, d, c)
+    if e < best:
         best = e
         mask = _remap(m, 1, 3, 2)
         w = (0.0, x, z, y)
@@ -650,6 +622,7 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
         # duality gap |v|^2 - v.w = |v| (upper - lower bound of the distance)
         if vv - _dot(v, w) <= tol * math.sqrt(vv):
             break
+        pa_old = _simplex_point(buf, n, 12)
         _set3(buf, 3 * n, w)
         _set3(buf, 12 + 3 * n, sa)
         n = _gjk_reduce(buf, n + 1)
@@ -657,10 +630,11 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
             overlap = True
             break
         v_new = _simplex_point(buf, n, 0)
-        progress = _dot(v_new, v_new) < vv
+        if not _dot(v_new, v_new) < vv:
+            # rounding floor: keep the previous (better) point and its witness
+            dist = math.sqrt(vv)
+            return dist, pa_old, _sub(pa_old, v), _div(_neg(v), dist)
         v = v_new
-        if not progress:  # rounding floor reached
-            break
     if overlap:
         return _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, dc)
     pa = _simplex_point(buf, n, 12)
@@ -968,6 +942,32 @@ def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
 
 
 @numba.njit(cache=True)
+def _pair_distance(ka, a0, a1, ra, kb, b0, b1, rb):
+    """Dispatch on the kinds of two unpacked primitives: (d, pa, pb, n)."""
+    if ka == SPHERE:
+        a1 = a0
+    elif ka != CAPSULE and ka != CYLINDER:
+        raise ValueError("unknown primitive kind (expected 0 sphere, 1 capsule, 2 cylinder)")
+    if kb == SPHERE:
+        b1 = b0
+    elif kb != CAPSULE and kb != CYLINDER:
+        raise ValueError("unknown primitive kind (expected 0 sphere, 1 capsule, 2 cylinder)")
+    # a cylinder of radius 0 is its axis segment: a swept segment of radius 0
+    cyl_a = ka == CYLINDER and ra > 0.0
+    cyl_b = kb == CYLINDER and rb > 0.0
+    if cyl_a and cyl_b:
+        return _cylinder_cylinder(a0, a1, ra, b0, b1, rb)
+    if cyl_b:
+        return _swept_cylinder(a0, a1, ra, b0, b1, rb)
+    if cyl_a:
+        d, pb, pa, n = _swept_cylinder(b0, b1, rb, a0, a1, ra)
+        return d, pa, pb, _neg(n)
+    return _swept_pair(a0, a1, ra, b0, b1, rb)
+
+
+# The array-facing kernels are inlined into their njit callers: passing array views across a
+# call boundary costs more (reference counting) than a sphere-sphere distance itself.
+@numba.njit(cache=True, inline="always")
 def prim_distance(a, b, out):
     """Signed distance (m) between packed primitives ``a`` and ``b``; fills ``out[:10]``.
 
@@ -976,46 +976,51 @@ def prim_distance(a, b, out):
     ``a`` and ``b`` and the unit normal from ``a`` to ``b``, with ``pb - pa = d n``. Returns d.
     Allocation-free; callable from other njit code with row views (``prims[i]``, ``out[k]``).
     """
-    ka, a0, a1, ra = _row_parts(a)
-    kb, b0, b1, rb = _row_parts(b)
-    # a cylinder of radius 0 is its axis segment: handled as a swept segment of radius 0
-    cyl_a = ka == CYLINDER and ra > 0.0
-    cyl_b = kb == CYLINDER and rb > 0.0
-    if cyl_a and cyl_b:
-        d, pa, pb, n = _cylinder_cylinder(a0, a1, ra, b0, b1, rb)
-    elif cyl_b:
-        d, pa, pb, n = _swept_cylinder(a0, a1, ra, b0, b1, rb)
-    elif cyl_a:
-        d, pb, pa, n = _swept_cylinder(b0, b1, rb, a0, a1, ra)
-        n = _neg(n)
-    else:
-        d, pa, pb, n = _swept_pair(a0, a1, ra, b0, b1, rb)
-    _write(out, d, pa, pb, n)
+    d, pa, pb, n = _pair_distance(
+        a[0], (a[1], a[2], a[3]), (a[4], a[5], a[6]), a[7],
+        b[0], (b[1], b[2], b[3]), (b[4], b[5], b[6]), b[7],
+    )  # fmt: skip
+    out[0] = d
+    out[1] = pa[0]
+    out[2] = pa[1]
+    out[3] = pa[2]
+    out[4] = pb[0]
+    out[5] = pb[1]
+    out[6] = pb[2]
+    out[7] = n[0]
+    out[8] = n[1]
+    out[9] = n[2]
     return d
 
 
 @numba.njit(cache=True)
-def _bounding_sphere(row):
-    kind, p0, p1, r = _row_parts(row)
-    h = _sub(p1, p0)
-    half = 0.5 * math.sqrt(_dot(h, h))
-    c = _madd(p0, 0.5, h)
-    if kind == CYLINDER:
-        return c, math.sqrt(half * half + r * r)
-    return c, half + r
+def _bound(ka, a0, a1, ra, kb, b0, b1, rb):
+    if ka == SPHERE:
+        a1 = a0
+    if kb == SPHERE:
+        b1 = b0
+    ha = _sub(a1, a0)
+    hb = _sub(b1, b0)
+    half_a = 0.5 * math.sqrt(_dot(ha, ha))
+    half_b = 0.5 * math.sqrt(_dot(hb, hb))
+    # bounding-sphere radii: a cylinder's corner is sqrt(half^2 + r^2) from its centre
+    rra = math.sqrt(half_a * half_a + ra * ra) if ka == CYLINDER else half_a + ra
+    rrb = math.sqrt(half_b * half_b + rb * rb) if kb == CYLINDER else half_b + rb
+    dc = _sub(_madd(b0, 0.5, hb), _madd(a0, 0.5, ha))
+    return math.sqrt(_dot(dc, dc)) - rra - rrb
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def bound_distance(a, b):
     """Cheap lower bound (m) of the signed distance of packed rows a, b (bounding spheres).
 
-    ``prim_distance(a, b) >= bound_distance(a, b)`` (for overlapping cylinder pairs up to the
-    EPA tolerance), so a pair whose bound exceeds a threshold can be skipped.
+    ``prim_distance(a, b) >= bound_distance(a, b)`` whenever the bound is >= 0, so a pair
+    whose bound exceeds a threshold can be skipped.
     """
-    ca, rra = _bounding_sphere(a)
-    cb, rrb = _bounding_sphere(b)
-    dc = _sub(cb, ca)
-    return math.sqrt(_dot(dc, dc)) - rra - rrb
+    return _bound(
+        a[0], (a[1], a[2], a[3]), (a[4], a[5], a[6]), a[7],
+        b[0], (b[1], b[2], b[3]), (b[4], b[5], b[6]), b[7],
+    )  # fmt: skip
 
 
 @numba.njit(cache=True)
@@ -1026,4 +1031,17 @@ def batch_distance(prims_a, prims_b, pairs, out):
     ``(i, j)`` per row; ``out`` float64 (p, 10) receives the result rows.
     """
     for k in range(pairs.shape[0]):
-        prim_distance(prims_a[pairs[k, 0]], prims_b[pairs[k, 1]], out[k])
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        # element reads, not row views: views cost reference counting in a hot loop
+        d, pa, pb, n = _pair_distance(
+            prims_a[i, 0], (prims_a[i, 1], prims_a[i, 2], prims_a[i, 3]),
+            (prims_a[i, 4], prims_a[i, 5], prims_a[i, 6]), prims_a[i, 7],
+            prims_b[j, 0], (prims_b[j, 1], prims_b[j, 2], prims_b[j, 3]),
+            (prims_b[j, 4], prims_b[j, 5], prims_b[j, 6]), prims_b[j, 7],
+        )  # fmt: skip
+        out[k, 0] = d
+        for c in range(3):
+            out[k, 1 + c] = pa[c]
+            out[k, 4 + c] = pb[c]
+            out[k, 7 + c] = n[c]

@@ -22,8 +22,9 @@ import numpy as np
 from . import layout as L
 from .distance import bound_distance, prim_distance
 from .kinematics import axes_origins_into, ee_jacobian_into, frames_into
+from .layout import ws_size
 from .linalg import cholesky_solve, gerschgorin_lower, gram_into, sym_eigvals
-from .pose import desired_into, orientation_error_into
+from .pose import SEG, desired_into, orientation_error_into
 
 
 @nb.njit(cache=True, inline="always")
@@ -72,22 +73,44 @@ def _point_row(Z, O, link, p, u, sign, r):
         r[k] -= sign * (u[0] * jx + u[1] * jy + u[2] * jz)
 
 
-@nb.njit(cache=True)
-def step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
-    """Compute q_dot at joint angles ``q`` (rad) and time ``t`` (s) into ``out``.
+# idx layout: sizes, then offsets into buf, then the self pairs
+I_N, I_M, I_O, I_K, I_S = 0, 1, 2, 3, 4
+I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_PAIRS = 5, 6, 7, 8, 9, 10, 11, 12, 13
+I_LEN = 14
 
-    Args:
-        P, axes: the chain (see :mod:`redundancy.compiled.kinematics`).
-        bodies: (m, 9) arm primitives in link frames ``[link, kind, p0, p1, r]``.
-        pairs: (k, 2) int64 self-collision pairs of body indices.
-        path: (K, SEG) desired-pose segments (:mod:`redundancy.compiled.pose`).
-        obst: (o, OBST) obstacles: real primitive, SOI primitive, velocity (m/s), enabled.
-        prm: parameters, layout in :mod:`redundancy.compiled.layout`.
-        ws: scratch of ``layout.ws_size(n, m)`` floats.
-        out: ``[q_dot (n) | diag (DIAG) | crit (cmax, CRIT)]``.
-    Returns:
-        the status code (also in ``diag[D_STATUS]``).
+
+@nb.njit(cache=True)
+def step(buf, idx, q, t):
+    """Compute q_dot at joint angles ``q`` (rad) and time ``t`` (s).
+
+    Everything else travels packed in two arrays (few arguments keep numba's dispatch
+    cheap): ``buf`` (float64) holds the chain, bodies, path, obstacles, parameters,
+    scratch and outputs at the offsets listed in ``idx`` (int64), which also holds the
+    self pairs; :class:`redundancy.Controller` builds both. Returns the status code (also
+    in ``diag[D_STATUS]``).
     """
+    n = idx[I_N]
+    if q.shape[0] != n:
+        return 4
+    m = idx[I_M]
+    no = idx[I_O]
+    npair = idx[I_K]
+    nseg = idx[I_S]
+    P = buf[idx[I_P] : idx[I_P] + 16 * (n + 1)].reshape((n + 1, 4, 4))
+    axes = buf[idx[I_AXES] : idx[I_AXES] + 3 * n].reshape((n, 3))
+    bodies = buf[idx[I_BODIES] : idx[I_BODIES] + 9 * m].reshape((m, 9))
+    path = buf[idx[I_PATH] : idx[I_PATH] + SEG * nseg].reshape((nseg, SEG))
+    obst = buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no].reshape((no, L.OBST))
+    prm = buf[idx[I_PRM] : idx[I_PRM] + L.P_SCALARS + L.N_BLOCKS * n]
+    ws = buf[idx[I_WS] : idx[I_WS] + ws_size(n, m)]
+    out = buf[idx[I_OUT] : idx[I_OUT] + n + L.DIAG + L.CRIT * L.crit_capacity(n, m, no, npair)]
+    pairs = idx[idx[I_PAIRS] : idx[I_PAIRS] + 2 * npair].reshape((npair, 2))
+    return _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out)
+
+
+@nb.njit(cache=True)
+def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
+    """The step over unpacked arrays (see :func:`step`)."""
     n = axes.shape[0]
     m = bodies.shape[0]
     no = obst.shape[0]
@@ -258,8 +281,9 @@ def step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         nact += 1
         njl += 1
 
-    # --- arm bodies in the world
-    for j in range(m):
+    # --- arm bodies in the world (only when something measures them)
+    need_bodies = prm[L.P_OON] > 0.0 or prm[L.P_SON] > 0.0 or prm[L.P_COND] > 0.0
+    for j in range(m if need_bodies else 0):
         T = F[int(bodies[j, 0])]
         W[j, 0] = bodies[j, 1]
         for rr in range(3):

@@ -276,19 +276,26 @@ def _closest_triangle(a, b, c) -> tuple[int, float, float, float]:
 
 
 def _closest_tetra(a, b, c, d) -> tuple[int, float, float, float, float]:
-    """Closest point of tetrahedron abcd to the origin; mask 15 = origin inside."""
+    """Closest point of tetrahedron abcd to the origin; mask 15 = origin inside.
+
+    Outside (or flat): the best of all four faces, robust for slivers.
+    """
     ab, ac, ad = b - a, c - a, d - a
     vol = _dot(ab, _cross(ac, ad))
     lens = math.sqrt(_dot(ab, ab) * _dot(ac, ac) * _dot(ad, ad))
-    degenerate = not (abs(vol) > 1e-12 * lens)
-    best, mask, w = math.inf, 15, [0.25, 0.25, 0.25, 0.25]
     verts = (a, b, c, d)
-    # faces (vertex indices, opposite vertex)
-    for (ip, iq, ir), io in (((0, 1, 2), 3), ((0, 2, 3), 1), ((0, 3, 1), 2), ((1, 3, 2), 0)):
+    faces = (((0, 1, 2), 3), ((0, 2, 3), 1), ((0, 3, 1), 2), ((1, 3, 2), 0))
+
+    def beyond(ip, iq, ir, io):  # origin strictly across the face plane from vertex io
         p, q, r, o = verts[ip], verts[iq], verts[ir], verts[io]
         nrm = _cross(q - p, r - p)
-        if not degenerate and (-_dot(p, nrm)) * _dot(o - p, nrm) >= 0.0:
-            continue
+        return (-_dot(p, nrm)) * _dot(o - p, nrm) < 0.0
+
+    if abs(vol) > 1e-12 * lens and not any(beyond(*f, o) for f, o in faces):
+        return 15, 0.25, 0.25, 0.25, 0.25
+    best, mask, w = math.inf, 0, [0.0, 0.0, 0.0, 0.0]
+    for (ip, iq, ir), _ in faces:
+        p, q, r = verts[ip], verts[iq], verts[ir]
         m, lp, lq, lr = _closest_triangle(p, q, r)
         x = (p * lp + q * lq) + r * lr
         e = _dot(x, x)
@@ -355,15 +362,16 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
         w = sa - _cyl_support(cb, ub, hhb, rb, v)
         if vv - _dot(v, w) <= tol * math.sqrt(vv):  # duality gap: |v| (upper - lower)
             break
+        pa_old = _combo(lam, A)
         W, A, lam, inside = _gjk_reduce(W + [w], A + [sa])
         if inside:
             overlap = True
             break
         v_new = _combo(lam, W)
-        progress = _dot(v_new, v_new) < vv
+        if not _dot(v_new, v_new) < vv:  # rounding floor: keep the previous, better point
+            dist = math.sqrt(vv)
+            return dist, pa_old, pa_old - v, (-v) / dist
         v = v_new
-        if not progress:
-            break
     if overlap:
         return _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc)
     pa = _combo(lam, A)

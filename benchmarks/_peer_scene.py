@@ -1,0 +1,310 @@
+"""The Panda scene of ``benchmarks/peers.py``, built three times: for this library, for pink
+(a pinocchio model + coal collision model) and for mink (an MJCF string for MuJoCo).
+
+Everything is derived from one source, :func:`redundancy.robots.panda`: the chain placements
+``P``, the joint axes, the limits, the capsule/sphere ``bodies`` and the ``self_pairs``. The
+obstacles, the end-effector path and every task parameter are module constants here, so
+the three controllers see the same numbers. Quality metrics are computed by
+:func:`metrics` with this library's kinematics and its reference distance function on the
+configurations each controller produced, so they are measured the same way for all three.
+
+Lengths m, angles rad, times s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import redundancy as rd
+from redundancy.reference.distance import prim_distance
+
+# ---------------------------------------------------------------- the scene
+DT = 0.01                      # control period (s)
+T_PATH = 2.0                   # duration of the end-effector motion (s); then hold
+OFFSET = np.array([0.15, 0.2, -0.1])   # end-effector displacement from the home pose (m)
+YAW = np.pi / 2                # rotation of the end effector about the world z axis (rad)
+
+OBST_RADIUS = 0.07             # m
+# Straight lines at 0.2 m/s: start centre (m) and velocity (m/s). "A" sweeps over the
+# elbow while the arm moves, "B" sweeps along the forearm/wrist near the end of the motion.
+OBSTACLES = (
+    (np.array([-0.03, 0.32, 0.79]), np.array([0.0, -0.2, 0.0])),
+    (np.array([0.62, -0.08, 0.62]), np.array([-0.2, 0.0, 0.0])),
+)
+
+# Keep-out distances, the same in all three. Ours: the obstacle SOI margin and the
+# self-collision margin (soft tasks pushing back to that distance); pink: the barrier's d_min
+# (one d_min for all pairs, so the obstacle spheres in its collision model are inflated by
+# CLEAR_OBS - CLEAR_SELF_HARD); mink: minimum_distance_from_collisions of two limits.
+CLEAR_OBS = 0.03               # m from an obstacle's surface
+CLEAR_SELF = 0.04              # ours: self-collision influence margin (m)
+CLEAR_SELF_HARD = 0.01         # pink/mink: minimum self distance (m); the home pose has a
+#                                pair at 0.016 m, so a hard 0.04 would start violated
+DETECT_OBS = 0.08              # mink: collision_detection_distance for obstacle pairs (m)
+DETECT_SELF = 0.04             # mink: collision_detection_distance for self pairs (m)
+
+# Weights: ours per m^2 / rad^2 against W_v = I; pink/mink costs are their square roots
+# against a Tikhonov damping of 1 (the same quadratic program without constraints).
+W_POS, W_ORI, W_V = 1e7, 10.0, 1.0
+K_POS, K_ORI = 10.0, 10.0      # ours: feedback gains (1/s); pink/mink track dead-beat
+W_OBS, K_OBS = 1e4, 1.0
+W_SELF, K_SELF = 1e4, 2.0
+JL_BUFFER, W_JL, K_JL = np.radians(10.0), 1000.0, 2.0
+POSTURE_COST = 1e-3            # pink/mink PostureTask towards home (cost / rad)
+PINK_BARRIER_GAIN = 20.0       # 1/s (pink's default 1 lets a 0.2 m/s ball push ~0.2 m in)
+MINK_COLLISION_GAIN = 0.85     # mink's default (fraction of the gap per step)
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class Scene:
+    """The robot, the desired path and the obstacle lines."""
+
+    robot: rd.Robot
+    path: rd.Path
+    starts: np.ndarray      # (o, 3) obstacle centres at t = 0 (m)
+    velocities: np.ndarray  # (o, 3) m/s
+
+    @property
+    def n_obstacles(self) -> int:
+        return self.starts.shape[0]
+
+    def centres(self, t: float) -> np.ndarray:
+        """(o, 3) obstacle centres at time t (m)."""
+        return self.starts + t * self.velocities
+
+    def obstacle_rows(self, t: float) -> np.ndarray:
+        """(o, 8) packed sphere rows at time t (m)."""
+        c = self.centres(t)
+        out = np.zeros((c.shape[0], 8))
+        out[:, 1:4] = c
+        out[:, 4:7] = c
+        out[:, 7] = OBST_RADIUS
+        return out
+
+    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired end-effector position (m) and rotation at time t."""
+        p, R, _, _ = self.path(t)
+        return np.asarray(p), np.asarray(R)
+
+
+def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None) -> Scene:
+    robot = rd.robots.panda() if robot is None else robot
+    T0 = robot.fk(robot.home)
+    p1 = T0[:3, 3] + OFFSET
+    R1 = rot_z(YAW) @ T0[:3, :3]
+    path = rd.Path.linear(T0[:3, 3], T0[:3, :3], p1, R1, T_PATH)
+    starts = np.array([o[0] for o in obstacles], dtype=float).reshape(-1, 3)
+    vels = np.array([o[1] for o in obstacles], dtype=float).reshape(-1, 3)
+    return Scene(robot, path, starts, vels)
+
+
+# ---------------------------------------------------------------- this library
+def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller:
+    r = scene.robot
+    obstacles = [
+        rd.MovingObstacle(scene.obstacle_rows(0.0)[k], soi_margin=CLEAR_OBS,
+                          motion=rd.Linear(scene.velocities[k]))
+        for k in range(scene.n_obstacles)
+    ]
+    tasks = [
+        rd.PositionTask(scene.path, W_POS, K_POS),
+        rd.OrientationTask(scene.path, W_ORI, K_ORI),
+        rd.JointLimitTask(r.lower, r.upper, JL_BUFFER, W_JL, K_JL),
+        rd.SelfCollisionTask(CLEAR_SELF, W_SELF, K_SELF, "smooth"),
+    ]
+    if obstacles:
+        tasks.append(rd.ObstacleTask(obstacles, W_OBS, K_OBS, "fixed"))
+    return rd.Controller(r, tasks, rd.FixedDamping(W_V), diagnostics=diagnostics)
+
+
+# ---------------------------------------------------------------- helpers
+def capsule_frame(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(R, centre, length) of a capsule whose local z axis runs from p0 to p1."""
+    d = p1 - p0
+    length = float(np.linalg.norm(d))
+    centre = 0.5 * (p0 + p1)
+    if length < 1e-12:
+        return np.eye(3), centre, 0.0
+    z = d / length
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z]), centre, length
+
+
+def quat_wxyz(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (largest-pivot branch)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+    q = np.array(q)
+    return q / np.linalg.norm(q)
+
+
+def _check_z_axes(robot: rd.Robot) -> None:
+    if not np.allclose(robot.axes, [0.0, 0.0, 1.0]):
+        raise ValueError("the peer scene expects DH joints (every axis along z)")
+
+
+def body_in_link(robot: rd.Robot, j: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """Body j's link and its end points in that link's *joint* frame (m).
+
+    Our link k frame is ``frames(q)[k] = oMi[k] P[k]`` with ``oMi[k]`` the frame that turns
+    with joint k (the pinocchio joint frame, the MuJoCo body frame); link 0 is the base,
+    ``frames[0] = P[0]`` in the world.
+    """
+    row = robot.bodies[j]
+    link = int(row[0])
+    T = robot.P[link]
+    p0 = T[:3, :3] @ row[2:5] + T[:3, 3]
+    p1 = T[:3, :3] @ row[5:8] + T[:3, 3]
+    return link, p0, p1
+
+
+# ---------------------------------------------------------------- pink (pinocchio + coal)
+def pinocchio_models(scene: Scene, obstacle_inflation: float):
+    """(model, collision_model, obstacle geometry ids): the same chain as revolute-z joints
+    placed by ``P``, a ``tip`` frame, the bodies as coal capsules/spheres, and the obstacles
+    as spheres on the universe joint whose placements the caller moves each step."""
+    import coal
+    import pinocchio as pin
+
+    r = scene.robot
+    _check_z_axes(r)
+    model = pin.Model()
+    parent = 0
+    for i in range(r.n):
+        M = pin.SE3(r.P[i][:3, :3].copy(), r.P[i][:3, 3].copy())
+        parent = model.addJoint(parent, pin.JointModelRZ(), M, f"j{i + 1}",
+                                np.array([100.0]), np.array([r.velocity[i]]),
+                                np.array([r.lower[i]]), np.array([r.upper[i]]))
+        model.appendBodyToJoint(parent, pin.Inertia(1.0, np.zeros(3), 0.01 * np.eye(3)),
+                                pin.SE3.Identity())
+    tip = pin.SE3(r.P[r.n][:3, :3].copy(), r.P[r.n][:3, 3].copy())
+    model.addFrame(pin.Frame("tip", parent, tip, pin.FrameType.OP_FRAME))
+
+    geom = pin.GeometryModel()
+    for j in range(r.bodies.shape[0]):
+        link, p0, p1 = body_in_link(r, j)
+        radius = float(r.bodies[j, 8])
+        R, c, length = capsule_frame(p0, p1)
+        shape = coal.Capsule(radius, length) if int(r.bodies[j, 1]) == 1 and length > 0 \
+            else coal.Sphere(radius)
+        geom.addGeometryObject(pin.GeometryObject(f"b{j}", link, pin.SE3(R, c), shape))
+    for a, b in r.self_pairs:
+        geom.addCollisionPair(pin.CollisionPair(int(a), int(b)))
+    obstacle_ids = []
+    for k, c in enumerate(scene.centres(0.0)):
+        obj = pin.GeometryObject(f"obstacle{k}", 0, pin.SE3(np.eye(3), c.copy()),
+                                 coal.Sphere(OBST_RADIUS + obstacle_inflation))
+        gid = geom.addGeometryObject(obj)
+        obstacle_ids.append(gid)
+        for j in range(r.bodies.shape[0]):
+            geom.addCollisionPair(pin.CollisionPair(j, gid))
+    return model, geom, obstacle_ids
+
+
+# ---------------------------------------------------------------- mink (MuJoCo)
+def _f(x) -> str:
+    return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
+
+
+def mjcf(scene: Scene) -> str:
+    """An MJCF string of the same arm: nested bodies placed by ``P`` (quaternions from the
+    rotation matrices), hinge joints about z with the limits, the bodies as capsule/sphere
+    geoms, a ``tip`` site, and one mocap body per obstacle with a sphere geom."""
+    r = scene.robot
+    _check_z_axes(r)
+    by_link: dict[int, list[str]] = {k: [] for k in range(r.n + 1)}
+    for j in range(r.bodies.shape[0]):
+        link, p0, p1 = body_in_link(r, j)
+        rad = float(r.bodies[j, 8])
+        if int(r.bodies[j, 1]) == 1 and np.linalg.norm(p1 - p0) > 1e-12:
+            g = f'<geom name="b{j}" type="capsule" fromto="{_f([*p0, *p1])}" size="{rad!r}"'
+        else:
+            g = f'<geom name="b{j}" type="sphere" pos="{_f(p0)}" size="{rad!r}"'
+        by_link[link].append(g + ' contype="0" conaffinity="0"/>')
+    lines = ['<mujoco model="panda_peer_scene">', '  <compiler angle="radian"/>',
+             f'  <option timestep="{DT!r}" gravity="0 0 0"/>', "  <worldbody>"]
+    lines += ["    " + g for g in by_link[0]]
+    indent = "    "
+    for i in range(r.n):
+        T = r.P[i]
+        lines.append(f'{indent}<body name="link{i + 1}" pos="{_f(T[:3, 3])}" '
+                     f'quat="{_f(quat_wxyz(T[:3, :3]))}">')
+        indent += "  "
+        lines.append(f'{indent}<inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
+        lines.append(f'{indent}<joint name="j{i + 1}" type="hinge" axis="0 0 1" limited="true" '
+                     f'range="{_f([r.lower[i], r.upper[i]])}"/>')
+        lines += [indent + g for g in by_link[i + 1]]
+    T = r.P[r.n]
+    lines.append(f'{indent}<site name="tip" pos="{_f(T[:3, 3])}" '
+                 f'quat="{_f(quat_wxyz(T[:3, :3]))}"/>')
+    for _ in range(r.n):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>")
+    for k, c in enumerate(scene.centres(0.0)):
+        lines.append(f'    <body name="obstacle{k}" mocap="true" pos="{_f(c)}">')
+        lines.append(f'      <geom name="o{k}" type="sphere" size="{OBST_RADIUS!r}" '
+                     'contype="0" conaffinity="0"/>')
+        lines.append("    </body>")
+    lines += ["  </worldbody>", "</mujoco>"]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- quality, measured alike
+def rotation_angle(R: np.ndarray) -> float:
+    """Angle (rad) of a rotation matrix."""
+    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+
+
+def metrics(scene: Scene, qs: np.ndarray, qds: np.ndarray) -> dict:
+    """Quality of a run, with our kinematics and distance function for every library.
+
+    ``qs`` (N+1, n): the configurations, ``qs[k]`` reached at t = k dt; ``qds`` (N, n) the
+    commanded rates. Errors and distances are taken at every ``qs[k]``, k >= 1, against the
+    desired pose and the obstacles at t = k dt.
+    """
+    r = scene.robot
+    ep, eo, dob, dse = [], [], [], []
+    for k in range(1, qs.shape[0]):
+        t = k * DT
+        F = r.frames(qs[k])
+        pd, Rd = scene.target(t)
+        ep.append(float(np.linalg.norm(pd - F[-1, :3, 3])))
+        eo.append(rotation_angle(Rd @ F[-1, :3, :3].T))
+        W = r.bodies_world(qs[k])
+        obs = scene.obstacle_rows(t)
+        dob.append(min((prim_distance(W[j], o)[0] for o in obs for j in range(W.shape[0])),
+                       default=np.inf))
+        dse.append(min(prim_distance(W[a], W[b])[0] for a, b in r.self_pairs))
+    limit_margin = np.minimum(qs - r.lower, r.upper - qs).min()
+    speed = np.max(np.abs(qds) / r.velocity) if qds.size else 0.0
+    return {
+        "max_pos_err": float(np.max(ep)),
+        "final_pos_err": float(ep[-1]),
+        "max_ori_err": float(np.max(eo)),
+        "min_obst_dist": float(np.min(dob)),
+        "min_self_dist": float(np.min(dse)),
+        "min_limit_margin": float(limit_margin),
+        "max_speed_ratio": float(speed),
+        "series": {"ep": ep, "eo": eo, "dobs": dob, "dself": dse},
+    }

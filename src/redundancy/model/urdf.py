@@ -1,0 +1,480 @@
+"""URDF files to the chain arrays of a :class:`~redundancy.Robot` (lengths in metres, angles
+in radians).
+
+The file is parsed with `yourdfpy <https://github.com/clemense/yourdfpy>`_ (a plain-Python
+URDF parser on lxml, no ROS or C++ needed) and meshes are read with trimesh; both are runtime
+dependencies of this module only. The serial chain from ``base_link`` to ``tip_link`` maps
+onto the chain convention of :mod:`redundancy.compiled.kinematics`:
+
+* ``P[0]``: ``base_link`` to the frame of the first movable joint (fixed joints folded in,
+  then the joint's ``<origin>``);
+* ``axes[i]``: the joint's ``<axis>`` (normalised), in the joint frame;
+* ``P[i]``: the child link of movable joint i to the frame of movable joint i+1;
+* ``P[n]``: the child link of the last movable joint to ``tip_link``.
+
+So ``robot.frames(q)[k]`` (k >= 1) is the URDF child link of movable joint k times ``P[k]``;
+the world frame is the frame of ``base_link``. Collision shapes of a link are re-expressed in
+that frame (multiplied by ``inv(P[k])``). See docs/urdf.md for the details and limitations.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import ModelError
+from .files import KINDS, auto_self_pairs
+
+SUPPORTED = ("revolute", "continuous", "fixed")
+_PAD = 1e-9  # m added to fitted radii so every vertex stays inside after rounding
+_OVERRIDE_KEYS = {"link", "kind", "p0", "p1", "center", "radius"}
+
+
+@dataclass(frozen=True)
+class _Chain:
+    """The chain between two links: placements, the movable joints and which links ride on
+    which chain link (``groups[link_name] = (k, T)``, T the link's frame in the URDF frame
+    ``anchors[k]``)."""
+
+    P: np.ndarray
+    joints: list
+    anchors: list[str]
+    groups: dict[str, tuple[int, np.ndarray]]
+
+
+# ----------------------------------------------------------------------------- parsing
+def _parse(path: Path):
+    """Parse ``path`` with yourdfpy; returns ``(urdf, capsules)``, where ``capsules`` holds
+    ``(link name, collision index)`` of the ``<capsule>`` shapes.
+
+    yourdfpy rejects ``<capsule>`` (a Gazebo/Drake extension), so such shapes are renamed to
+    ``<cylinder>`` (same ``radius`` and ``length`` attributes) before parsing and remembered.
+    """
+    try:
+        import yourdfpy
+        from lxml import etree
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ModelError(f"URDF support needs yourdfpy ({exc})") from None
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: {path}")
+    try:
+        root = etree.parse(str(path), etree.XMLParser(remove_blank_text=True)).getroot()
+    except etree.XMLSyntaxError as exc:
+        raise ModelError(f"{path.name}: not valid XML ({exc})") from None
+    capsules = set()
+    for link in root.findall("link"):
+        for k, col in enumerate(link.findall("collision")):
+            for g in col.findall("geometry/capsule"):
+                g.tag = "cylinder"
+                capsules.add((link.get("name"), k))
+    try:
+        urdf = yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False,
+                                  load_meshes=False)
+    except Exception as exc:  # yourdfpy raises bare KeyError/ValueError/AttributeError
+        raise ModelError(f"{path.name}: malformed URDF ({type(exc).__name__}: {exc})") from None
+    return urdf, capsules
+
+
+def _origin(T) -> np.ndarray:
+    return np.eye(4) if T is None else np.asarray(T, dtype=float)
+
+
+def _chain(urdf, fname: str, base_link: str, tip_link: str) -> _Chain:
+    """Walk from ``tip_link`` up to ``base_link`` and fold fixed joints into placements."""
+    links = {lk.name for lk in urdf.robot.links}
+    for role, nm in (("base_link", base_link), ("tip_link", tip_link)):
+        if nm not in links:
+            raise ModelError(f"{fname}: {role} {nm!r} is not a link of the URDF")
+    parent_joint: dict[str, object] = {}
+    children: dict[str, list] = {}
+    for j in urdf.robot.joints:
+        if j.child in parent_joint:
+            raise ModelError(f"{fname}: link {j.child!r} has two parent joints (not a tree)")
+        parent_joint[j.child] = j
+        children.setdefault(j.parent, []).append(j)
+    path = []
+    link = tip_link
+    while link != base_link:
+        j = parent_joint.get(link)
+        if j is None or len(path) > len(parent_joint):
+            raise ModelError(f"{fname}: tip_link {tip_link!r} is not downstream of base_link "
+                             f"{base_link!r} (they are not on one serial chain)")
+        path.append(j)
+        link = j.parent
+    path.reverse()
+    for j in path:
+        if j.type not in SUPPORTED:
+            raise ModelError(f"{fname}: joint {j.name!r} has unsupported type {j.type!r}")
+        if j.type != "fixed" and j.mimic is not None:
+            raise ModelError(f"{fname}: joint {j.name!r} is a mimic joint (unsupported)")
+    movable = [j for j in path if j.type != "fixed"]
+    if not movable:
+        raise ModelError(f"{fname}: no revolute or continuous joint between base_link "
+                         f"{base_link!r} and tip_link {tip_link!r}")
+
+    P: list[np.ndarray] = []
+    anchors = [base_link]
+    groups: dict[str, tuple[int, np.ndarray]] = {base_link: (0, np.eye(4))}
+    T = np.eye(4)  # current link in the frame of the current anchor link
+    for j in path:
+        O = _origin(j.origin)
+        if j.type == "fixed":
+            T = T @ O
+            groups[j.child] = (len(P), T)
+        else:
+            P.append(T @ O)
+            T = np.eye(4)
+            anchors.append(j.child)
+            groups[j.child] = (len(P), T)
+    P.append(T)
+
+    # Links hanging off the chain by fixed joints only are rigid with their chain link.
+    on_path = {id(j) for j in path}
+    todo = list(groups)
+    while todo:
+        nm = todo.pop()
+        k, Tl = groups[nm]
+        for j in children.get(nm, []):
+            if id(j) not in on_path and j.type == "fixed" and j.child not in groups:
+                groups[j.child] = (k, Tl @ _origin(j.origin))
+                todo.append(j.child)
+    return _Chain(np.array(P), movable, anchors, groups)
+
+
+def _limits(joints: list, fname: str) -> tuple[np.ndarray, ...]:
+    """Axes, lower/upper (rad), velocity (rad/s) of the movable joints."""
+    n = len(joints)
+    axes = np.empty((n, 3))
+    lower = np.full(n, -np.inf)
+    upper = np.full(n, np.inf)
+    vel = np.full(n, np.inf)
+    for i, j in enumerate(joints):
+        a = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+        na = float(np.linalg.norm(a))
+        if a.shape != (3,) or not np.isfinite(na) or na < 1e-12:
+            raise ModelError(f"{fname}: joint {j.name!r} has an invalid axis {a.tolist()}")
+        axes[i] = a / na
+        lim = j.limit
+        if j.type == "revolute":
+            if lim is None:
+                raise ModelError(f"{fname}: revolute joint {j.name!r} has no <limit>")
+            # The URDF spec defaults missing lower/upper to 0.
+            lower[i] = 0.0 if lim.lower is None else float(lim.lower)
+            upper[i] = 0.0 if lim.upper is None else float(lim.upper)
+            if not lower[i] < upper[i]:
+                raise ModelError(f"{fname}: joint {j.name!r} has lower limit {lower[i]:g} >= "
+                                 f"upper limit {upper[i]:g}")
+        if lim is not None and lim.velocity is not None:
+            v = float(lim.velocity)
+            if v < 0 or not math.isfinite(v):
+                raise ModelError(f"{fname}: joint {j.name!r} has velocity limit {v:g}")
+            vel[i] = v if v > 0 else np.inf  # velocity="0" is a common "unspecified"
+    return axes, lower, upper, vel
+
+
+# ----------------------------------------------------------------------------- meshes
+def resolve_uri(uri: str, urdf_dir: Path, package_dirs: Iterable[str | Path]) -> Path:
+    """File of a URDF mesh reference: ``package://pkg/rest`` is looked up in each of
+    ``package_dirs`` (a directory that contains ``pkg/``, or is ``pkg`` itself), ``file://``
+    and absolute paths are used as they are, and other paths are relative to the URDF."""
+    if uri.startswith("package://"):
+        pkg, _, rest = uri[len("package://"):].partition("/")
+        for d in map(Path, package_dirs):
+            for cand in (d / pkg / rest, d / rest if d.name == pkg else None):
+                if cand is not None and cand.is_file():
+                    return cand
+        raise ModelError(f"cannot resolve {uri!r}: no package {pkg!r} holding it in "
+                         f"package_dirs {[str(d) for d in package_dirs]}")
+    if uri.startswith("file://"):
+        uri = uri[len("file://"):]
+    p = Path(uri)
+    return p if p.is_absolute() else urdf_dir / p
+
+
+def _mesh_vertices(mesh, urdf_dir: Path, package_dirs: Sequence[str | Path]) -> np.ndarray:
+    """Vertices (k, 3) of a ``<mesh>`` in its own frame (m), scale applied."""
+    import trimesh
+
+    f = resolve_uri(mesh.filename, urdf_dir, package_dirs)
+    if not f.is_file():
+        raise ModelError(f"mesh file not found: {f} (from {mesh.filename!r})")
+    try:
+        V = np.asarray(trimesh.load(str(f), force="mesh").vertices, dtype=float)
+    except Exception as exc:  # trimesh raises many types for unreadable files
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ModelError(f"cannot load mesh {f}: {msg}") from None
+    if V.ndim != 2 or V.shape[0] == 0 or not np.all(np.isfinite(V)):
+        raise ModelError(f"cannot load mesh {f}: no (finite) vertices")
+    scale = 1.0 if mesh.scale is None else np.asarray(mesh.scale, dtype=float)
+    return V * scale
+
+
+# ----------------------------------------------------------------------------- fitting
+def _circumcircle(a, b, c):
+    """Circle through three 2-D points, or None when they are collinear."""
+    bx, by = b[0] - a[0], b[1] - a[1]
+    cx, cy = c[0] - a[0], c[1] - a[1]
+    d = 2.0 * (bx * cy - by * cx)
+    if abs(d) < 1e-300:
+        return None
+    b2, c2 = bx * bx + by * by, cx * cx + cy * cy
+    ux, uy = (cy * b2 - by * c2) / d, (bx * c2 - cx * b2) / d
+    return (a[0] + ux, a[1] + uy), math.hypot(ux, uy)
+
+
+def min_enclosing_circle(pts: np.ndarray) -> tuple[np.ndarray, float]:
+    """Smallest circle enclosing 2-D points (k, 2): ``(centre, radius)``.
+
+    Randomised incremental construction (Welzl's idea, iterative): expected linear time.
+    The radius is recomputed from the centre at the end, so enclosure is exact.
+    """
+    order = np.random.default_rng(0).permutation(len(pts))
+    p = [(float(x), float(y)) for x, y in pts[order]]
+
+    def inside(q, c, r):
+        return math.hypot(q[0] - c[0], q[1] - c[1]) <= r * (1 + 1e-12) + 1e-15
+
+    c, r = p[0], 0.0
+    for i in range(1, len(p)):
+        if inside(p[i], c, r):
+            continue
+        c, r = p[i], 0.0
+        for j in range(i):
+            if inside(p[j], c, r):
+                continue
+            c = ((p[i][0] + p[j][0]) / 2, (p[i][1] + p[j][1]) / 2)
+            r = math.hypot(p[i][0] - c[0], p[i][1] - c[1])
+            for k in range(j):
+                if not inside(p[k], c, r):
+                    cc = _circumcircle(p[i], p[j], p[k])
+                    if cc is not None:
+                        c, r = cc
+    c = np.array(c)
+    return c, float(np.max(np.linalg.norm(pts - c, axis=1)))
+
+
+def _capsule_along(t: np.ndarray, d: np.ndarray, rc: float) -> tuple[float, float, float, float]:
+    """Least-volume capsule around an axis: ``(volume, r, lo, hi)`` for vertices at axial
+    coordinates ``t`` and distances ``d`` from the axis (``rc = max d``).
+
+    For a radius r every vertex lies within r of the segment [lo, hi] with
+    ``hi = max(t - s)``, ``lo = min(t + s)``, ``s = sqrt(r^2 - d^2)``; the volume
+    ``pi r^2 (hi - lo) + 4/3 pi r^3`` is minimised over r by a scan and golden section.
+    """
+    half = 0.5 * float(t.max() - t.min())
+
+    def shape(r: float) -> tuple[float, float, float, float]:
+        s = np.sqrt(np.maximum(r * r - d * d, 0.0))
+        hi, lo = float(np.max(t - s)), float(np.min(t + s))
+        length = max(hi - lo, 0.0)
+        return math.pi * r * r * length + 4.0 / 3.0 * math.pi * r**3, r, lo, hi
+
+    r_hi = math.hypot(rc, half)  # a sphere on the axis at mid-extent encloses everything
+    if r_hi <= rc:
+        return shape(rc)
+    grid = np.linspace(rc, r_hi, 33)
+    vols = [shape(float(r))[0] for r in grid]
+    k = int(np.argmin(vols))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(40):
+        x1, x2 = b - g * (b - a), a + g * (b - a)
+        if shape(x1)[0] < shape(x2)[0]:
+            b = x2
+        else:
+            a = x1
+    best = min((shape(float(grid[k])), shape(0.5 * (a + b))), key=lambda x: x[0])
+    return best
+
+
+def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
+    """Smallest capsule, flat cylinder (or sphere) enclosing ``vertices`` (k, 3) (m).
+
+    Candidate axes are the three principal axes of the vertices (PCA) and the three axes of
+    their own frame. For each, the axis passes through the centre of the smallest circle
+    enclosing the projected vertices; the cylinder spans the axial extent with that circle's
+    radius, and the capsule radius and segment minimise its volume. The least volume wins
+    (a capsule whose segment shrinks to a point is returned as a sphere). Radii get 1 nm of
+    padding against rounding. Returns ``(kind, p0, p1, radius)``, kind as in ``Robot.bodies``.
+    """
+    X = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    X = np.unique(X, axis=0)
+    mu = X.mean(axis=0)
+    Y = X - mu
+    _, vecs = np.linalg.eigh(Y.T @ Y)
+    best = None
+    for u in [*vecs.T, *np.eye(3)]:
+        u = u / np.linalg.norm(u)
+        v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+        v /= np.linalg.norm(v)
+        w = np.cross(u, v)
+        t = Y @ u
+        c2, rc = min_enclosing_circle(np.column_stack([Y @ v, Y @ w]))
+        base = mu + c2[0] * v + c2[1] * w
+        d = np.linalg.norm(Y - np.outer(t, u) - (c2[0] * v + c2[1] * w), axis=1)
+        rc = max(rc, float(d.max()))
+        cands = [(math.pi * rc * rc * float(t.max() - t.min()), 2, rc, float(t.min()),
+                  float(t.max()))]
+        vol, r, lo, hi = _capsule_along(t, d, rc)
+        cands.append((vol, 1, r, lo, hi))
+        for cand in cands:
+            if best is None or cand[0] < best[0]:
+                best = (*cand, base, u)
+    _, kind, r, lo, hi, base, u = best
+    if kind == 1 and hi <= lo:
+        c = base + 0.5 * (lo + hi) * u
+        return 0, c, c.copy(), r + _PAD
+    if kind == 2 and hi - lo < 1e-9:  # a flat shape: keep the cylinder axis non-degenerate
+        lo, hi = lo - 5e-10, hi + 5e-10
+    return kind, base + lo * u, base + hi * u, r + _PAD
+
+
+# ----------------------------------------------------------------------------- bodies
+def _shape_rows(col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir: Path,
+                package_dirs) -> list[list[float]]:
+    """Rows ``[link, kind, p0, p1, r]`` of one ``<collision>``; ``M`` maps the URDF link
+    frame to the frame of chain link ``k``."""
+    G = M @ _origin(col.origin)
+    g = col.geometry
+
+    def pt(x) -> list[float]:
+        return list(G[:3, :3] @ np.asarray(x, dtype=float) + G[:3, 3])
+
+    def positive(x: float, what: str) -> float:
+        if not (math.isfinite(x) and x > 0):
+            raise ModelError(f"{where}: {what} must be > 0, got {x:g}")
+        return float(x)
+
+    if g.sphere is not None:
+        c = pt((0, 0, 0))
+        return [[k, 0, *c, *c, positive(g.sphere.radius, "sphere radius")]]
+    if g.cylinder is not None:
+        h = 0.5 * positive(g.cylinder.length, "length")
+        return [[k, 1 if capsule else 2, *pt((0, 0, -h)), *pt((0, 0, h)),
+                 positive(g.cylinder.radius, "radius")]]
+    if g.box is not None:
+        s = np.asarray(g.box.size, dtype=float)
+        if s.shape != (3,) or not np.all(s > 0):
+            raise ModelError(f"{where}: box size must be 3 positive lengths")
+        V = 0.5 * s * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    elif g.mesh is not None:
+        V = _mesh_vertices(g.mesh, urdf_dir, package_dirs)
+    else:
+        raise ModelError(f"{where}: empty <geometry>")
+    kind, p0, p1, r = fit_primitive(V)
+    return [[k, kind, *pt(p0), *pt(p1), r]]
+
+
+def _override_rows(bodies, ch: _Chain, fname: str) -> dict[str, list[list[float]]]:
+    """User bodies by URDF link name, as rows in chain-link frames (coordinates given in
+    the URDF link's frame; an integer link k names the child link of movable joint k)."""
+    if not isinstance(bodies, (list, tuple)):
+        raise ModelError("bodies: must be a list of tables")
+    out: dict[str, list[list[float]]] = {}
+    for i, b in enumerate(bodies):
+        where = f"bodies[{i}]"
+        if not isinstance(b, dict):
+            raise ModelError(f"{where}: must be a table")
+        bad = set(b) - _OVERRIDE_KEYS
+        if bad:
+            raise ModelError(f"{where}: unknown key {sorted(bad)[0]!r}")
+        link = b.get("link")
+        if isinstance(link, int) and not isinstance(link, bool):
+            if not 0 <= link < len(ch.anchors):
+                raise ModelError(f"{where}.link: must be in 0..{len(ch.anchors) - 1}, got {link}")
+            link = ch.anchors[link]
+        if not isinstance(link, str) or link not in ch.groups:
+            raise ModelError(f"{where}.link: {link!r} is not a link of the chain in {fname}")
+        rows = out.setdefault(link, [])
+        kind = b.get("kind")
+        if kind == "none":  # drop the link's URDF shapes without adding any
+            continue
+        if kind not in KINDS:
+            raise ModelError(f"{where}.kind: must be one of {[*KINDS, 'none']}, got {kind!r}")
+        try:
+            p0 = np.asarray(b["p0"] if "p0" in b else b["center"], dtype=float)
+            p1 = np.asarray(b.get("p1", p0), dtype=float)
+            r = float(b["radius"])
+        except KeyError as exc:
+            raise ModelError(f"{where}: missing {exc.args[0]!r}") from None
+        except (TypeError, ValueError):
+            raise ModelError(f"{where}: p0, p1 and radius must be numbers") from None
+        if p0.shape != (3,) or p1.shape != (3,) or not (math.isfinite(r) and r > 0):
+            raise ModelError(f"{where}: p0 and p1 need 3 coordinates and radius must be > 0")
+        k, T = ch.groups[link]
+        M = np.linalg.inv(ch.P[k]) @ T
+        rows.append([k, KINDS[kind], *(M[:3, :3] @ p0 + M[:3, 3]), *(M[:3, :3] @ p1 + M[:3, 3]),
+                     r])
+    return out
+
+
+# ----------------------------------------------------------------------------- entry point
+def load_urdf_robot(path: str | Path, base_link: str, tip_link: str,
+                    package_dirs: Sequence[str | Path] = (), bodies=None,
+                    name: str | None = None):
+    """Build a :class:`~redundancy.Robot` from the serial chain ``base_link`` -> ``tip_link``
+    of a URDF file (metres, radians; the world frame is ``base_link``'s frame).
+
+    Args:
+        path: the URDF file.
+        base_link, tip_link: link names; ``tip_link`` must be downstream of ``base_link``.
+        package_dirs: directories searched for ``package://pkg/...`` mesh URIs.
+        bodies: optional list of dicts ``{link, kind, p0, p1, radius}`` (``link`` a URDF
+            link name, or an int k for the child link of movable joint k, 0 = ``base_link``;
+            coordinates in that URDF link's frame, m; ``kind = "none"`` drops the link's
+            shapes) that replace the ``<collision>`` shapes of the links they name.
+        name: robot name (default: the URDF ``<robot name>``).
+
+    Joints on the chain must be revolute, continuous (no limits) or fixed; a revolute joint
+    needs a ``<limit>``. Collision shapes of the chain links and of links fixed to them
+    become bodies: spheres, cylinders (flat, kind 2) and capsules as they are, boxes and
+    meshes as the smallest enclosing capsule or cylinder (:func:`fit_primitive`).
+    Every problem is a one-line :class:`~redundancy.exceptions.ModelError`.
+    """
+    from ..robot import Robot
+
+    path = Path(path)
+    fname = path.name
+    urdf, capsules = _parse(path)
+    ch = _chain(urdf, fname, base_link, tip_link)
+    axes, lower, upper, vel = _limits(ch.joints, fname)
+    overrides = {} if bodies is None else _override_rows(bodies, ch, fname)
+
+    links = {lk.name: lk for lk in urdf.robot.links}
+    rows: list[list[float]] = []
+    for nm, (k, T) in ch.groups.items():
+        if nm in overrides:
+            rows += overrides[nm]
+            continue
+        M = np.linalg.inv(ch.P[k]) @ T
+        for c, col in enumerate(links[nm].collisions):
+            where = f"{fname}: link {nm!r} collision {c}"
+            try:
+                rows += _shape_rows(col, (nm, c) in capsules, k, M, where, path.parent,
+                                    list(package_dirs))
+            except ModelError as exc:
+                msg = str(exc)
+                raise ModelError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+    B = np.array(sorted(rows, key=lambda r: r[0]), dtype=float).reshape(-1, 9)
+    # Zero when allowed, else mid-range (a joint whose range excludes 0 is always bounded).
+    home = np.zeros(len(lower))
+    out = (lower > 0.0) | (upper < 0.0)
+    home[out] = 0.5 * (lower[out] + upper[out])
+    return Robot(
+        name=name or urdf.robot.name or path.stem,
+        P=ch.P,
+        axes=axes,
+        lower=lower,
+        upper=upper,
+        velocity=vel,
+        home=home,
+        bodies=B,
+        self_pairs=auto_self_pairs(B, 1),
+        joint_names=tuple(j.name for j in ch.joints),
+        description=f"URDF {fname}: {base_link} -> {tip_link}",
+    )
