@@ -28,22 +28,25 @@ YAW = np.pi / 2                # rotation of the end effector about the world z 
 
 OBST_RADIUS = 0.07             # m
 # Straight lines at 0.2 m/s: start centre (m) and velocity (m/s). "A" sweeps over the
-# elbow while the arm moves, "B" sweeps along the forearm/wrist near the end of the motion.
+# elbow towards -y (closest at t ~ 1.5 s), "B" under the forearm towards +y (t ~ 2.1 s).
+# Placed so that the arm tracking the path with no avoidance at all would pass ~0.01 m
+# from each: inside every library's keep-out distance, so all have to act, but never
+# through the arm (see peers.py's "without any avoidance" line).
 OBSTACLES = (
-    (np.array([-0.03, 0.32, 0.79]), np.array([0.0, -0.2, 0.0])),
-    (np.array([0.62, -0.08, 0.62]), np.array([-0.2, 0.0, 0.0])),
+    (np.array([-0.03, 0.32, 0.81]), np.array([0.0, -0.2, 0.0])),
+    (np.array([0.22, -0.30, 0.515]), np.array([0.0, 0.2, 0.0])),
 )
 
-# Keep-out distances, the same in all three. Ours: the obstacle SOI margin and the
-# self-collision margin (soft tasks pushing back to that distance); pink: the barrier's d_min
-# (one d_min for all pairs, so the obstacle spheres in its collision model are inflated by
-# CLEAR_OBS - CLEAR_SELF_HARD); mink: minimum_distance_from_collisions of two limits.
-CLEAR_OBS = 0.03               # m from an obstacle's surface
-CLEAR_SELF = 0.04              # ours: self-collision influence margin (m)
-CLEAR_SELF_HARD = 0.01         # pink/mink: minimum self distance (m); the home pose has a
-#                                pair at 0.016 m, so a hard 0.04 would start violated
-DETECT_OBS = 0.08              # mink: collision_detection_distance for obstacle pairs (m)
-DETECT_SELF = 0.04             # mink: collision_detection_distance for self pairs (m)
+# Distances. Ours has soft tasks that switch on at an influence distance (the obstacle SOI
+# margin, the self-collision margin) and push back towards it; pink's barrier and mink's
+# limit are hard floors (pink: d_min, one for all pairs, so the obstacle spheres in its
+# collision model are inflated by CLEAR_OBS - CLEAR_SELF; mink: minimum_distance_from_
+# collisions of two limits) with mink's own influence distance (collision_detection_distance).
+INFLUENCE_OBS = 0.05           # ours: SOI margin; mink: detection distance (m)
+INFLUENCE_SELF = 0.04          # ours: self-collision margin; mink: detection distance (m)
+CLEAR_OBS = 0.03               # pink/mink: minimum distance to an obstacle (m)
+CLEAR_SELF = 0.01              # pink/mink: minimum self distance (m); the home pose has a
+#                                pair at 0.016 m, so a floor of 0.04 would start violated
 
 # Weights: ours per m^2 / rad^2 against W_v = I; pink/mink costs are their square roots
 # against a Tikhonov damping of 1 (the same quadratic program without constraints).
@@ -53,7 +56,8 @@ W_OBS, K_OBS = 1e4, 1.0
 W_SELF, K_SELF = 1e4, 2.0
 JL_BUFFER, W_JL, K_JL = np.radians(10.0), 1000.0, 2.0
 POSTURE_COST = 1e-3            # pink/mink PostureTask towards home (cost / rad)
-PINK_BARRIER_GAIN = 20.0       # 1/s (pink's default 1 lets a 0.2 m/s ball push ~0.2 m in)
+PINK_BARRIER_GAIN = 20.0       # 1/s; with pink's default 1 (or 5) its QP turns infeasible
+#                                once a 0.2 m/s ball reaches the arm
 MINK_COLLISION_GAIN = 0.85     # mink's default (fraction of the gap per step)
 
 
@@ -109,7 +113,7 @@ def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None) -> Scene:
 def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller:
     r = scene.robot
     obstacles = [
-        rd.MovingObstacle(scene.obstacle_rows(0.0)[k], soi_margin=CLEAR_OBS,
+        rd.MovingObstacle(scene.obstacle_rows(0.0)[k], soi_margin=INFLUENCE_OBS,
                           motion=rd.Linear(scene.velocities[k]))
         for k in range(scene.n_obstacles)
     ]
@@ -117,10 +121,10 @@ def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller
         rd.PositionTask(scene.path, W_POS, K_POS),
         rd.OrientationTask(scene.path, W_ORI, K_ORI),
         rd.JointLimitTask(r.lower, r.upper, JL_BUFFER, W_JL, K_JL),
-        rd.SelfCollisionTask(CLEAR_SELF, W_SELF, K_SELF, "smooth"),
+        rd.SelfCollisionTask(INFLUENCE_SELF, W_SELF, K_SELF, "smooth"),
     ]
     if obstacles:
-        tasks.append(rd.ObstacleTask(obstacles, W_OBS, K_OBS, "fixed"))
+        tasks.append(rd.ObstacleTask(obstacles, W_OBS, K_OBS, "smooth"))
     return rd.Controller(r, tasks, rd.FixedDamping(W_V), diagnostics=diagnostics)
 
 
@@ -300,6 +304,7 @@ def metrics(scene: Scene, qs: np.ndarray, qds: np.ndarray) -> dict:
     speed = np.max(np.abs(qds) / r.velocity) if qds.size else 0.0
     return {
         "max_pos_err": float(np.max(ep)),
+        "max_pos_err_late": float(np.max(ep[int(round(0.5 / DT)) - 1:], initial=0.0)),
         "final_pos_err": float(ep[-1]),
         "max_ori_err": float(np.max(eo)),
         "min_obst_dist": float(np.min(dob)),

@@ -57,20 +57,20 @@ class Ours:
 
 
 class Pink:
-    name = "pink"
+    """pink with its SelfCollisionBarrier over ``n_pairs`` closest pairs (default: all)."""
 
-    def __init__(self, scene: S.Scene, steps: int):
-        import pinocchio as pin
+    def __init__(self, scene: S.Scene, steps: int, n_pairs: int | None = None):
         import pink
+        import pinocchio as pin
         from pink.barriers import SelfCollisionBarrier
         from pink.limits import ConfigurationLimit, VelocityLimit
 
         self.pin, self.pink = pin, pink
         self.scene = scene
         # one d_min for every pair: inflate the obstacle spheres so that the barrier's
-        # obstacle clearance is CLEAR_OBS while its self clearance is CLEAR_SELF_HARD
+        # obstacle clearance is CLEAR_OBS while its self clearance is CLEAR_SELF
         model, geom, self.obstacle_ids = S.pinocchio_models(
-            scene, S.CLEAR_OBS - S.CLEAR_SELF_HARD)
+            scene, S.CLEAR_OBS - S.CLEAR_SELF)
         self.model, self.geom = model, geom
         q0 = scene.robot.home.copy()
         self.conf = pink.Configuration(model, model.createData(), q0, collision_model=geom)
@@ -80,9 +80,11 @@ class Pink:
         self.posture.set_target(q0)
         self.tasks = [self.frame, self.posture]
         self.limits = [ConfigurationLimit(model), VelocityLimit(model)]
-        self.barriers = [SelfCollisionBarrier(len(geom.collisionPairs), gain=S.PINK_BARRIER_GAIN,
-                                              safe_displacement_gain=0.0,
-                                              d_min=S.CLEAR_SELF_HARD)]
+        total = len(geom.collisionPairs)
+        n_pairs = total if n_pairs is None else min(n_pairs, total)
+        self.name = "pink" if n_pairs == total else f"pink-{n_pairs}"
+        self.barriers = [SelfCollisionBarrier(n_pairs, gain=S.PINK_BARRIER_GAIN,
+                                              safe_displacement_gain=0.0, d_min=S.CLEAR_SELF)]
         # desired poses one period ahead (pink tracks dead-beat: gain 1 reaches the target
         # in one step), built before the run so that the timed step only sets them
         self.targets = []
@@ -143,13 +145,13 @@ class Mink:
             mink.ConfigurationLimit(model),
             mink.VelocityLimit(model, vel),
             PairLimit(model, self_pairs, gain=S.MINK_COLLISION_GAIN,
-                      minimum_distance_from_collisions=S.CLEAR_SELF_HARD,
-                      collision_detection_distance=S.DETECT_SELF),
+                      minimum_distance_from_collisions=S.CLEAR_SELF,
+                      collision_detection_distance=S.INFLUENCE_SELF),
         ]
         if obst_pairs:
             self.limits.append(PairLimit(model, obst_pairs, gain=S.MINK_COLLISION_GAIN,
                                          minimum_distance_from_collisions=S.CLEAR_OBS,
-                                         collision_detection_distance=S.DETECT_OBS))
+                                         collision_detection_distance=S.INFLUENCE_OBS))
         self.targets = []
         for k in range(steps):
             p, R = scene.target((k + 1) * S.DT)
@@ -169,87 +171,109 @@ class Mink:
                                   limits=self.limits)
 
 
-def run_path(runner, scene: S.Scene, steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One pass along the path: (per-step times in us, configurations, rates)."""
+def run_path(runner, scene: S.Scene, steps: int):
+    """One pass along the path: (per-step times in us, configurations, rates, number of
+    failed steps, per-step times of the obstacle update in us). A step whose solver fails
+    (pink/mink raise NoSolutionFound when the QP is infeasible) commands zero rates and is
+    counted."""
     n = scene.robot.n
     qs = np.empty((steps + 1, n))
     qds = np.empty((steps, n))
     times = np.empty(steps)
+    moves = np.empty(steps)
     q = scene.robot.home.copy()
     qs[0] = q
     runner.reset()
     clock = time.perf_counter_ns
+    failed = 0
     for k in range(steps):
-        runner.move_obstacles(k * S.DT)  # between steps, not timed
         t0 = clock()
-        qd = runner.step(q, k)
+        runner.move_obstacles(k * S.DT)  # between steps, timed apart
+        moves[k] = (clock() - t0) * 1e-3
+        t0 = clock()
+        try:
+            qd = runner.step(q, k)
+        except Exception as exc:  # a peer's "no solution": hold still, count it
+            if not failed:
+                print(f"{runner.name}: step {k} failed ({type(exc).__name__}: {exc}); "
+                      "holding still for failed steps")
+            qd = np.zeros(n)
+            failed += 1
         times[k] = (clock() - t0) * 1e-3
         qds[k] = qd
         q = q + S.DT * qds[k]
         qs[k + 1] = q
-    return times, qs, qds
+    return times, qs, qds, failed, moves
 
 
 # ---------------------------------------------------------------- scaling of our step
-def _ring_obstacles(count: int, rng: np.random.Generator) -> list:
-    """``count`` static spheres around the arm, 0.1-0.5 m from the base axis."""
+def _ring_obstacles(count: int, rng: np.random.Generator, r_lo: float, r_hi: float) -> list:
+    """``count`` standing spheres ``r_lo``-``r_hi`` m from the base axis, 0.2-0.9 m high."""
     out = []
     for _ in range(count):
         phi = rng.uniform(0, 2 * np.pi)
-        rad = rng.uniform(0.1, 0.5)
+        rad = rng.uniform(r_lo, r_hi)
         c = np.array([rad * np.cos(phi), rad * np.sin(phi), rng.uniform(0.2, 0.9)])
         out.append((c, np.zeros(3)))
     return out
 
 
-def time_calls(fn, calls: int, repeats: int) -> float:
-    """Median per-call time (us) over ``repeats`` x ``calls`` calls timed in tens."""
+def time_chunks(fn, calls: int) -> list[float]:
+    """Per-call times (us) of ``calls`` calls, timed in chunks of ten (keeps the clock's
+    own cost small)."""
     out = []
     clock = time.perf_counter_ns
-    for _ in range(repeats):
-        for _ in range(calls // 10):
-            t0 = clock()
-            for _ in range(10):
-                fn()
-            out.append((clock() - t0) / 10e3)
-    return float(np.median(out))
+    for _ in range(max(1, calls // 10)):
+        t0 = clock()
+        for _ in range(10):
+            fn()
+        out.append((clock() - t0) / 10e3)
+    return out
 
 
-def scaling(scene: S.Scene, q_mid: np.ndarray, calls: int, repeats: int) -> dict:
+OBSTACLE_COUNTS = (1, 2, 4, 8, 16, 32, 64)
+
+
+def scaling(scene: S.Scene, q_mid: np.ndarray, calls: int, rounds: int) -> dict:
+    """Our step time (median us) at a fixed mid-path configuration against the number of
+    obstacles -- "near": standing spheres scattered through the arm's workspace (0.1-0.5 m
+    from the base axis, many inside their SOI, so rows are added), "far": beyond the arm's
+    reach (1.0-1.4 m, distance tests only) -- and against the number of self pairs (the
+    first k of the robot's list, with the scene's two obstacles). All controllers are
+    timed round-robin, ``calls`` calls each per round, and the median over all is kept."""
     robot = scene.robot
-    rng = np.random.default_rng(1)
-    pool = _ring_obstacles(64, rng)
     t_mid = 1.0
-    rows_o = []
-    for count in (1, 2, 4, 8, 16, 32, 64):
-        ctrl = S.ours_controller(S.make_scene(pool[:count], robot))
-        ctrl.update_obstacles(t_mid)
-        ctrl.step(q_mid, t_mid)
-        us = time_calls(lambda c=ctrl: c.step(q_mid, t_mid), calls, repeats)
-        rows_o.append((count, us, int(ctrl.prm.size and _active(ctrl, q_mid, t_mid))))
-    rows_p = []
+    pools = {"near": _ring_obstacles(64, np.random.default_rng(1), 0.1, 0.5),
+             "far": _ring_obstacles(64, np.random.default_rng(2), 1.0, 1.4)}
     pairs = np.asarray(robot.self_pairs)
-    for count in (0, 3, 6, 9, 12, 15, 18, 21, 24, len(pairs)):
-        sub = dataclasses.replace(robot, self_pairs=pairs[:count].reshape(-1, 2).copy())
-        ctrl = S.ours_controller(S.make_scene(S.OBSTACLES, sub))
+    pair_counts = (0, 3, 6, 9, 12, 15, 18, 21, 24, len(pairs))
+    cases = []  # (series, count, controller)
+    for key, pool in pools.items():
+        for c in OBSTACLE_COUNTS:
+            cases.append((f"obstacles_{key}", c, S.ours_controller(S.make_scene(pool[:c], robot))))
+    for c in pair_counts:
+        sub = dataclasses.replace(robot, self_pairs=pairs[:c].reshape(-1, 2).copy())
+        cases.append(("pairs", c, S.ours_controller(S.make_scene(S.OBSTACLES, sub))))
+    samples: list[list[float]] = [[] for _ in cases]
+    for ctrl in (case[2] for case in cases):
         ctrl.update_obstacles(t_mid)
         ctrl.step(q_mid, t_mid)
-        us = time_calls(lambda c=ctrl: c.step(q_mid, t_mid), calls, repeats)
-        rows_p.append((count, us, _active(ctrl, q_mid, t_mid)))
-    fit_o = np.polyfit([r[0] for r in rows_o], [r[1] for r in rows_o], 1)
-    fit_p = np.polyfit([r[0] for r in rows_p], [r[1] for r in rows_p], 1)
-    return {"obstacles": rows_o, "pairs": rows_p,
-            "fit_obstacles": [float(fit_o[1]), float(fit_o[0])],
-            "fit_pairs": [float(fit_p[1]), float(fit_p[0])]}
+    for _ in range(rounds):
+        for i, (_, _, ctrl) in enumerate(cases):
+            samples[i].extend(time_chunks(lambda c=ctrl: c.step(q_mid, t_mid), calls))
+    res: dict = {}
+    for i, (key, c, ctrl) in enumerate(cases):
+        res.setdefault(key, []).append((c, float(np.median(samples[i])), _active(ctrl)))
+    for key in list(res):
+        rows = res[key]
+        fit = np.polyfit([r[0] for r in rows], [r[1] for r in rows], 1)
+        res["fit_" + key] = [float(fit[1]), float(fit[0])]
+    return res
 
 
-def _active(ctrl: rd.Controller, q: np.ndarray, t: float) -> int:
-    """Active constraint rows (obstacle + self) at (q, t), from a diagnostics controller."""
-    ctrl.prm[rd.controller.L.P_COND] = 1.0
-    ctrl.step(q, t)
-    n = int(ctrl.value("n_obstacle") + ctrl.value("n_self"))
-    ctrl.prm[rd.controller.L.P_COND] = 0.0
-    return n
+def _active(ctrl: rd.Controller) -> int:
+    """Active constraint rows (obstacle + self) in the controller's last step."""
+    return int(ctrl.value("n_obstacle") + ctrl.value("n_self"))
 
 
 def plot_scaling(res: dict, path: Path) -> None:
@@ -258,21 +282,24 @@ def plot_scaling(res: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
-    for ax, key, fit, label in ((axes[0], "obstacles", "fit_obstacles", "obstacles"),
-                                (axes[1], "pairs", "fit_pairs", "self pairs")):
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    series = ((axes[0], "obstacles_near", "near (in the workspace)", "o"),
+              (axes[0], "obstacles_far", "far (out of reach)", "s"),
+              (axes[1], "pairs", "self pairs", "o"))
+    for ax, key, label, marker in series:
         x = np.array([r[0] for r in res[key]], float)
         y = np.array([r[1] for r in res[key]])
-        a, b = res[fit]
-        ax.plot(x, y, "o", label="measured (median)")
+        a, b = res["fit_" + key]
+        line = ax.plot(x, y, marker, label=f"{label}: {a:.1f} + {b:.2f} n us")[0]
         xx = np.linspace(0, x.max(), 50)
-        ax.plot(xx, a + b * xx, "-", label=f"fit {a:.1f} + {b:.2f} n us")
-        ax.set_xlabel(f"number of {label}")
-        ax.set_ylabel("step time (us)")
+        ax.plot(xx, a + b * xx, "-", color=line.get_color(), alpha=0.6)
+    axes[0].set_xlabel("number of obstacles (27 self pairs)")
+    axes[1].set_xlabel("number of self pairs (2 obstacles)")
+    for ax in axes:
+        ax.set_ylabel("step time, median (us)")
         ax.grid(alpha=0.3)
-        ax.legend()
-    axes[0].set_title("redundancy step vs obstacles (27 self pairs)")
-    axes[1].set_title("redundancy step vs self pairs (2 obstacles)")
+        ax.legend(fontsize=8)
+    fig.suptitle("redundancy.Controller.step, Panda, pose + joint limits + obstacles + self")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -343,7 +370,7 @@ def version(dist: str) -> str:
 def available(module: str) -> bool:
     try:
         __import__(module)
-    except Exception as exc:  # noqa: BLE001 - any import failure means "not usable"
+    except Exception as exc:  # any import failure means "not usable"
         print(f"{module} is not usable here ({type(exc).__name__}: {exc}); skipping it")
         return False
     return True
@@ -352,11 +379,15 @@ def available(module: str) -> bool:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300, help="steps per pass (dt = 0.01 s)")
-    ap.add_argument("--repeats", type=int, default=5, help="passes along the path per library")
+    ap.add_argument("--repeats", type=int, default=10, help="passes along the path per library")
     ap.add_argument("--skip-pink", action="store_true")
     ap.add_argument("--skip-mink", action="store_true")
     ap.add_argument("--skip-scaling", action="store_true")
-    ap.add_argument("--scaling-calls", type=int, default=2000)
+    ap.add_argument("--scaling-calls", type=int, default=500,
+                    help="calls per controller and round in the scaling tables")
+    ap.add_argument("--scaling-rounds", type=int, default=10)
+    ap.add_argument("--pink-pairs", type=int, default=8,
+                    help="pairs of the second pink run (its barrier's closest pairs)")
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
 
@@ -382,38 +413,48 @@ def main() -> None:
     runners = [Ours(scene)]  # warms up numba before anything is timed
     if "pink" in which:
         runners.append(Pink(scene, args.steps))
+        runners.append(Pink(scene, args.steps, n_pairs=args.pink_pairs))
     if "mink" in which:
         runners.append(Mink(scene, args.steps))
     for r in runners:  # one untimed pass each: imports, caches, first-call costs
         run_path(r, scene, min(args.steps, 20))
 
     times = {r.name: [] for r in runners}
+    moves = {r.name: [] for r in runners}
     results = {}
     for rep in range(args.repeats):  # interleaved, so load drifts hit all alike
         for r in runners:
-            ts, qs, qds = run_path(r, scene, args.steps)
+            ts, qs, qds, failed, mv = run_path(r, scene, args.steps)
             times[r.name].append(ts)
+            moves[r.name].append(mv)
             if rep == 0:
-                results[r.name] = S.metrics(scene, qs, qds)
+                results[r.name] = S.metrics(scene, qs, qds) | {"failed": failed}
                 np.save(OUT / f"peers_q_{r.name}.npy", qs)
 
     base = np.median(np.concatenate(times["redundancy"]))
-    print(f"\n{args.steps} steps x {args.repeats} repeats, dt = {S.DT} s; step time in us "
-          "(median / p99 over all steps); quality on the path, measured alike")
-    hdr = (f"{'library':11} {'median':>8} {'p99':>8} {'ratio':>7} {'max ep m':>9} "
-           f"{'max eo rad':>10} {'min d_obs m':>11} {'min d_self m':>12} "
-           f"{'jl margin':>9} {'|qd|/vmax':>9}")
-    print(hdr)
+    print(f"\n{args.steps} steps x {args.repeats} repeats, dt = {S.DT} s. Step time (us) over "
+          "all steps: ours Controller.step; pink/mink Configuration.update + set_target + "
+          "solve_ik (daqp). The obstacle update between steps is timed apart.")
+    print(f"{'library':11} {'median':>8} {'p99':>8} {'ratio':>7} {'obst update':>11}")
     summary = {}
     for name, ts in times.items():
         all_ts = np.concatenate(ts)
         med, p99 = float(np.median(all_ts)), float(np.percentile(all_ts, 99))
-        m = results[name]
+        mv = float(np.median(np.concatenate(moves[name])))
         summary[name] = {"median_us": med, "p99_us": p99, "ratio": med / base,
-                         **{k: v for k, v in m.items() if k != "series"}}
-        print(f"{name:11} {med:8.1f} {p99:8.1f} {med / base:7.1f} {m['max_pos_err']:9.2e} "
+                         "obstacle_update_us": mv,
+                         **{k: v for k, v in results[name].items() if k != "series"}}
+        print(f"{name:11} {med:8.1f} {p99:8.1f} {med / base:7.1f} {mv:11.1f}")
+    print("\nquality on the path, measured alike (our kinematics and distance function): "
+          "errors against the desired pose, distances to the obstacles' surfaces")
+    print(f"{'library':11} {'max ep m':>9} {'ep t>.5s':>9} {'max eo rad':>10} "
+          f"{'min d_obs m':>11} {'min d_self m':>12} {'jl margin':>9} {'|qd|/vmax':>9} "
+          f"{'failed':>6}")
+    for name in times:
+        m = summary[name]
+        print(f"{name:11} {m['max_pos_err']:9.2e} {m['max_pos_err_late']:9.2e} "
               f"{m['max_ori_err']:10.2e} {m['min_obst_dist']:11.4f} {m['min_self_dist']:12.4f} "
-              f"{m['min_limit_margin']:9.3f} {m['max_speed_ratio']:9.2f}")
+              f"{m['min_limit_margin']:9.3f} {m['max_speed_ratio']:9.2f} {m['failed']:6d}")
     # how close the obstacles come to the arm if nobody avoided them
     nominal = _nominal(scene, args.steps)
     print(f"(without any avoidance the arm would come to {nominal:.4f} m of an obstacle)")
@@ -422,19 +463,21 @@ def main() -> None:
               "nominal_min_obst_dist": nominal}
     if not args.skip_scaling:
         q_mid = np.load(OUT / "peers_q_redundancy.npy")[min(100, args.steps)]
-        res = scaling(scene, q_mid, args.scaling_calls, 5)
+        res = scaling(scene, q_mid, args.scaling_calls, args.scaling_rounds)
         report["scaling"] = res
-        print("\nour step time vs number of obstacles (27 self pairs, static spheres around "
-              "the arm, q mid-path)")
-        print(f"{'obstacles':>9} {'median us':>10} {'active rows':>11}")
-        for c, us, act in res["obstacles"]:
-            print(f"{c:9d} {us:10.1f} {act:11d}")
-        a, b = res["fit_obstacles"]
-        print(f"fit: {a:.1f} us + {b:.3f} us per obstacle")
-        print(f"\nour step time vs number of self pairs (the scene's 2 obstacles)")
-        print(f"{'pairs':>9} {'median us':>10} {'active rows':>11}")
+        print("\nour step time (median us) vs number of obstacles (27 self pairs, standing "
+              "spheres, q mid-path); active = obstacle + self rows in the step")
+        print(f"{'obstacles':>9} {'near us':>9} {'active':>6} {'far us':>9} {'active':>6}")
+        for (c, us_n, act_n), (_, us_f, act_f) in zip(res["obstacles_near"],
+                                                     res["obstacles_far"], strict=True):
+            print(f"{c:9d} {us_n:9.1f} {act_n:6d} {us_f:9.1f} {act_f:6d}")
+        for key in ("near", "far"):
+            a, b = res[f"fit_obstacles_{key}"]
+            print(f"fit ({key}): {a:.1f} us + {b:.3f} us per obstacle")
+        print("\nour step time (median us) vs number of self pairs (the scene's 2 obstacles)")
+        print(f"{'pairs':>9} {'us':>9} {'active':>6}")
         for c, us, act in res["pairs"]:
-            print(f"{c:9d} {us:10.1f} {act:11d}")
+            print(f"{c:9d} {us:9.1f} {act:6d}")
         a, b = res["fit_pairs"]
         print(f"fit: {a:.1f} us + {b:.3f} us per self pair")
         plot_scaling(res, OUT / "scaling.png")

@@ -58,7 +58,7 @@ def main() -> None:
         c = np.array([0.0, 0.5 * np.cos(2 * np.pi * t / 5), 0.65])
         v = np.array([0.0, -0.5 * 2 * np.pi / 5 * np.sin(2 * np.pi * t / 5), 0.0])
         t0 = time.perf_counter()
-        ctrl.set_obstacle(0, shape=rd.geometry.Sphere(c, 0.07), velocity=v)
+        ctrl.move_obstacle(0, c, v)  # the sensor's reading: centre (m), velocity (m/s)
         qd = ctrl.step(q, t)
         step_us[k] = (time.perf_counter() - t0) * 1e6
         dmin = min(dmin, ctrl.value("dmin_obstacle"))

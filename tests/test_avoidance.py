@@ -36,8 +36,8 @@ def test_obstacle_row_is_the_gradient_of_the_distance(robot_name):
         for row, info in zip(terms.J, terms.info, strict=True):
             body = info[1]
 
-            def h(qq, body=body):
-                return prim_distance(robot.bodies_world(qq)[body], ob.soi_row)[0]
+            def h(qq, body=body, soi=ob.soi_row):
+                return prim_distance(robot.bodies_world(qq)[body], soi)[0]
 
             g = fd_gradient(h, q)
             if np.linalg.norm(g) > 1e-6:

@@ -26,6 +26,8 @@ DAMPINGS = {
 
 
 def make_tasks(robot, mix, rng, schedule):
+    """Tasks of every kind, with weights of the damping's order so that A stays well
+    conditioned (cond(A) < 1e4) and 1e-12 is a fair bar for two orders of rounding."""
     T0 = robot.fk(robot.home)
     path = rd.Path.linear(
         T0[:3, 3],
@@ -36,11 +38,11 @@ def make_tasks(robot, mix, rng, schedule):
     )
     tasks = []
     if "position" in mix:
-        tasks.append(rd.PositionTask(path, [1e5, 2e5, 3e5], 5.0))
+        tasks.append(rd.PositionTask(path, [100.0, 200.0, 300.0], 5.0))
     if "orientation" in mix:
         tasks.append(rd.OrientationTask(path, [5.0, 10.0, 20.0], 4.0, form="angle"))
     if "joints" in mix:
-        tasks.append(rd.JointLimitTask(robot.home - 0.1, robot.home + 0.1, 0.3, 500.0, 3.0))
+        tasks.append(rd.JointLimitTask(robot.home - 0.1, robot.home + 0.1, 0.3, 50.0, 3.0))
     if "obstacles" in mix:
         W = robot.bodies_world(robot.home)
         obs = []
@@ -52,9 +54,9 @@ def make_tasks(robot, mix, rng, schedule):
             obs.append(
                 rd.MovingObstacle(s, soi_margin=0.1, motion=rd.Linear(rng.normal(size=3) * 0.1))
             )
-        tasks.append(rd.ObstacleTask(obs, 3e4, 2.0, schedule))
+        tasks.append(rd.ObstacleTask(obs, 300.0, 2.0, schedule))
     if "self" in mix:
-        tasks.append(rd.SelfCollisionTask(0.4, 2e4, 1.5, schedule))
+        tasks.append(rd.SelfCollisionTask(0.4, 200.0, 1.5, schedule))
     return tasks
 
 
@@ -155,3 +157,21 @@ def test_set_obstacle_from_a_sensor_moves_it():
     ctrl.step(robot.home, 0.0)
     assert ctrl.value("n_obstacle") >= 1
     assert ctrl.value("dmin_obstacle") < 0.2
+
+
+def test_move_obstacle_matches_set_obstacle_and_checks_input():
+    robot = rd.robots.rediestro()
+    ob = rd.MovingObstacle(Capsule([0.3, 0.3, 0.5], [0.3, 0.4, 0.5], 0.05), soi_margin=0.05)
+    a = rd.Controller(robot, [rd.ObstacleTask([ob], 1e4)])
+    b = rd.Controller(robot, [rd.ObstacleTask([ob], 1e4)])
+    p, v = np.array([0.1, 0.5, 0.6]), np.array([0.0, -0.2, 0.1])
+    a.move_obstacle(0, p, v)
+    b.set_obstacle(0, shape=Capsule(p, p + [0, 0.1, 0], 0.05), velocity=v)
+    assert np.allclose(a.obst, b.obst, atol=1e-15)
+    assert np.allclose(a.step(robot.home), b.step(robot.home), atol=1e-15)
+    with pytest.raises(rd.InputError, match="obstacle index"):
+        a.move_obstacle(3, p, v)
+    with pytest.raises(rd.InputError, match="position must be finite"):
+        a.move_obstacle(0, np.array([np.nan, 0, 0]), v)
+    with pytest.raises(rd.InputError, match=r"velocity must have shape \(3,\)"):
+        a.move_obstacle(0, p, [1.0, 2.0])

@@ -33,6 +33,7 @@ from .compiled.step import (
     I_S,
     I_WS,
 )
+from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError
@@ -86,7 +87,7 @@ class Controller:
         self.robot = robot
         self.tasks = list(tasks)
         self.damping = FixedDamping(1.0) if damping is None else damping
-        n, m = robot.n, robot.bodies.shape[0]
+        n = robot.n
         kinds: dict[type, object] = {}
         for task in self.tasks:
             if type(task) in kinds:
@@ -238,6 +239,20 @@ class Controller:
             row[L.O_VEL : L.O_VEL + 3] = as_array(velocity, "velocity", (3,))
         if enabled is not None:
             row[L.O_ON] = 1.0 if enabled else 0.0
+
+    def move_obstacle(self, k: int, position, velocity) -> None:
+        """Fast sensor update (about 0.5 us): translate obstacle ``k`` and its SOI so that its
+        centre (sphere) or first axis point (capsule, cylinder) is at ``position`` (m), and
+        set its ``velocity`` (m/s). Both must be float64 arrays of shape (3,)."""
+        p, v = position, velocity
+        if p.__class__ is not np.ndarray or p.dtype is not _F64:
+            p = as_array(position, "position", (3,))
+        if v.__class__ is not np.ndarray or v.dtype is not _F64:
+            v = as_array(velocity, "velocity", (3,))
+        if not _move_obstacle(self.obst, int(k), p, v):
+            as_array(p, "position", (3,))
+            as_array(v, "velocity", (3,))
+            raise InputError(f"obstacle index must be in 0..{self.obst.shape[0] - 1}, got {k}")
 
     def update_obstacles(self, t: float) -> None:
         """Move every obstacle of the ObstacleTask to its scripted state at time t (s)."""

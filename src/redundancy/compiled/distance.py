@@ -482,11 +482,13 @@ def _face_point(p, q, r):
 
 
 @numba.njit(cache=True)
-def _closest_tetra(a, b, c, d):
+def _closest_tetra(a, b, c, d, la, lb, lc, e_abc):
     """Closest point of tetrahedron abcd to the origin: (mask, la, lb, lc, ld).
 
-    mask 15 means the origin is inside (never for a flat tetrahedron). Otherwise the best of
-    all four faces: the plane-side tests are unreliable for slivers, the minimum is not.
+    ``abc`` is GJK's previous simplex, whose closest point (weights la, lb, lc, squared
+    distance e_abc) is known; d is the new support point. mask 15 means the origin is inside
+    (never for a flat tetrahedron). Otherwise the best of the four faces: the plane-side
+    tests are unreliable for slivers, the minimum over faces is not.
     """
     ab = _sub(b, a)
     ac = _sub(c, a)
@@ -497,9 +499,9 @@ def _closest_tetra(a, b, c, d):
         _beyond(a, b, c, d) or _beyond(a, c, d, b) or _beyond(a, d, b, c) or _beyond(b, d, c, a)
     ):
         return 15, 0.25, 0.25, 0.25, 0.25
-    m, x, y, z, best = _face_point(a, b, c)
-    mask = _remap(m, 0, 1, 2)
-    w = (x, y, z, 0.0)
+    best = e_abc
+    mask = 7
+    w = (la, lb, lc, 0.0)
     m, x, y, z, e = _face_point(a, c, d)
     if e < best:
         best = e
@@ -553,10 +555,11 @@ def _simplex_point(buf, n, off):
 
 
 @numba.njit(cache=True)
-def _gjk_reduce(buf, n):
+def _gjk_reduce(buf, n, vv):
     """Replace the simplex by the smallest sub-simplex holding its point closest to the origin.
 
-    Writes the barycentric weights; returns the new size (4: the origin is inside).
+    ``vv``: squared distance of the previous simplex (the first n - 1 points, weights still
+    in the buffer). Writes the barycentric weights; returns the new size (4: origin inside).
     """
     w0 = _get3(buf, 0)
     if n == 1:
@@ -571,7 +574,9 @@ def _gjk_reduce(buf, n):
         mask, l0, l1, l2 = _closest_triangle(w0, w1, _get3(buf, 6))
         l3 = 0.0
     else:
-        mask, l0, l1, l2, l3 = _closest_tetra(w0, w1, _get3(buf, 6), _get3(buf, 9))
+        mask, l0, l1, l2, l3 = _closest_tetra(
+            w0, w1, _get3(buf, 6), _get3(buf, 9), buf[24], buf[25], buf[26], vv
+        )
         if mask == 15:
             return 4
     lam = (l0, l1, l2, l3)
@@ -588,21 +593,20 @@ def _gjk_reduce(buf, n):
 
 
 @numba.njit(cache=True)
-def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
-    """Signed distance between core cylinders a and b (radius 0 = segment).
+def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, buf, scale):
+    """GJK distance between core cylinders a and b (radius 0 = segment), simplex in ``buf``.
 
-    ``seed_a``/``seed_b`` are points inside a and b (their axes' closest points), a good first
-    guess. Returns (d, pa, pb, n) with pb - pa = d n.
+    ``seed_a``/``seed_b`` are points inside a and b, a good first guess. Returns
+    (overlap, n, v, pa): overlap (the simplex of size n holds the origin), else the closest
+    point v of a - b to the origin and its witness pa on a (pb = pa - v).
     """
-    buf = numba.carray(_stack_f64(_GJK_BUF), (_GJK_BUF,))
-    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
     tol = GJK_TOL * scale
     touch = 1e-13 * scale
-    dc = _sub(cb, ca)
     w = _sub(seed_a, seed_b)
     sa = seed_a
     if _dot(w, w) <= touch * touch:
         # the seed is the origin itself: start from a support point instead (a boundary point)
+        dc = _sub(cb, ca)
         d0 = dc if _dot(dc, dc) > 0.0 else (1.0, 0.0, 0.0)
         sa = _cyl_support(ca, ua, hha, ra, d0)
         w = _sub(sa, _cyl_support(cb, ub, hhb, rb, _neg(d0)))
@@ -611,12 +615,10 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
     buf[24] = 1.0
     n = 1
     v = w
-    overlap = False
     for _ in range(GJK_MAX_ITER):
         vv = _dot(v, v)
         if vv <= touch * touch:
-            overlap = True
-            break
+            return True, n, v, sa
         sa = _cyl_support(ca, ua, hha, ra, _neg(v))
         w = _sub(sa, _cyl_support(cb, ub, hhb, rb, v))
         # duality gap |v|^2 - v.w = |v| (upper - lower bound of the distance)
@@ -625,21 +627,54 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
         pa_old = _simplex_point(buf, n, 12)
         _set3(buf, 3 * n, w)
         _set3(buf, 12 + 3 * n, sa)
-        n = _gjk_reduce(buf, n + 1)
+        n = _gjk_reduce(buf, n + 1, vv)
         if n == 4:
-            overlap = True
-            break
+            return True, n, v, sa
         v_new = _simplex_point(buf, n, 0)
         if not _dot(v_new, v_new) < vv:
             # rounding floor: keep the previous (better) point and its witness
-            dist = math.sqrt(vv)
-            return dist, pa_old, _sub(pa_old, v), _div(_neg(v), dist)
+            return False, n, v, pa_old
         v = v_new
-    if overlap:
-        return _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, dc)
-    pa = _simplex_point(buf, n, 12)
-    dist = math.sqrt(_dot(v, v))
-    return dist, pa, _sub(pa, v), _div(_neg(v), dist)
+    return False, n, v, _simplex_point(buf, n, 12)
+
+
+@numba.njit(cache=True)
+def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
+    """Signed distance between core cylinders a and b (radius 0 = segment).
+
+    Returns (d, pa, pb, n, gap), gap the certified bound on the error of a separated d (m).
+    GJK when separated; EPA for the depth when they overlap. EPA pins the depth down much
+    better than the contact position, so an overlap is finished by a second GJK run with b
+    moved out along n by the depth (plus 1e-6 S): its closest points give the translation
+    tau that brings b exactly into contact, and the result is d = -|tau|, n = tau / |tau|,
+    with the contact points (|tau| >= the true depth, and <= EPA's to first order).
+    """
+    buf = numba.carray(_stack_f64(_GJK_BUF), (_GJK_BUF,))
+    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+    overlap, n, v, pa = _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, buf, scale)
+    if not overlap:
+        dist = math.sqrt(_dot(v, v))
+        n = _div(_neg(v), dist)
+        low = _dot(
+            n, _sub(_cyl_support(cb, ub, hhb, rb, _neg(n)), _cyl_support(ca, ua, hha, ra, n))
+        )
+        return dist, pa, _sub(pa, v), n, dist - low
+    d, pa, pb, nrm = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, _sub(cb, ca))
+    if d < 0.0:
+        t = _mul(nrm, 1e-6 * scale - d)
+        apart, _, v2, pa2 = _gjk(
+            ca, ua, hha, ra, _add(cb, t), ub, hhb, rb, seed_a, _add(seed_b, t), buf, scale
+        )
+        # b moved by tau = t - (their remaining gap) exactly touches a at pa2
+        tau = _add(t, v2)
+        ln = math.sqrt(_dot(tau, tau))
+        if not apart:
+            if ln > 1e-9 * scale:
+                return -ln, pa2, _sub(pa2, tau), _div(tau, ln), 0.0
+            # (all but) touching: tau is rounding noise, the contact normal is the direction
+            m = _div(_neg(v2), math.sqrt(_dot(v2, v2)))
+            return -ln, pa2, _madd(pa2, -ln, m), m, 0.0
+    return d, pa, pb, nrm, 0.0
 
 
 @numba.njit(cache=True)
@@ -866,7 +901,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
     if best_up == _INF:
         n = _orient(flat_n, dc)
         return 0.0, pa_flat, pa_flat, n
-    # witnesses: origin projected on the best face, moved onto each body's support plane
+    # witnesses from the origin's projection on the best face
     a = (vw[bi, 0], vw[bi, 1], vw[bi, 2])
     b = (vw[bj, 0], vw[bj, 1], vw[bj, 2])
     c = (vw[bk, 0], vw[bk, 1], vw[bk, 2])
@@ -878,15 +913,62 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
         _mul((va[bk, 0], va[bk, 1], va[bk, 2]), l2),
     )
     z = _add(_add(_mul(a, l0), _mul(b, l1)), _mul(c, l2))
-    pb = _sub(pa, z)
-    pa = _madd(pa, bha - _dot(bn, pa), bn)
-    pb = _madd(pb, bhb - _dot(bn, pb), bn)
-    return -best_up, pa, pb, bn
+    # both witnesses share the tangential position of the contact (so pb - pa = d n even if
+    # the projection fell on the face's edge) and sit on their body's support plane along n
+    m = _madd(pa, -0.5, z)
+    m = _madd(m, -_dot(bn, m), bn)
+    return -best_up, _madd(m, bha, bn), _madd(m, bhb, bn), bn
 
 
 # ---------------------------------------------------------------------------------------------
 # pair types
 # ---------------------------------------------------------------------------------------------
+
+
+_GOLDEN = 0.6180339887498949
+
+
+@numba.njit(cache=True)
+def _segment_cylinder(s0, s1, c0, u, length, r):
+    """Closest approach of segment s0-s1 to the solid cylinder (c0, axis u, length, r).
+
+    The signed distance to a convex solid is convex, so along the segment it is a convex
+    function of the parameter: golden-section search (60 steps: 3e-13 of the segment) finds
+    its minimum robustly where GJK crawls (a segment nearly touching a rim). Returns
+    (s, t, p, n): signed distance (m), parameter, point of the segment, unit normal towards
+    the cylinder (exactly normal to the segment when the minimum is inside it).
+    """
+    e = _sub(s1, s0)
+    lo = 0.0
+    hi = 1.0
+    x1 = hi - _GOLDEN
+    x2 = lo + _GOLDEN
+    f1 = _point_cylinder(_madd(s0, x1, e), c0, u, length, r)[0]
+    f2 = _point_cylinder(_madd(s0, x2, e), c0, u, length, r)[0]
+    for _ in range(60):
+        if f1 <= f2:
+            hi = x2
+            x2 = x1
+            f2 = f1
+            x1 = hi - _GOLDEN * (hi - lo)
+            f1 = _point_cylinder(_madd(s0, x1, e), c0, u, length, r)[0]
+        else:
+            lo = x1
+            x1 = x2
+            f1 = f2
+            x2 = lo + _GOLDEN * (hi - lo)
+            f2 = _point_cylinder(_madd(s0, x2, e), c0, u, length, r)[0]
+    t = x1 if f1 <= f2 else x2
+    for te in (0.0, 1.0):  # a convex minimum may sit at an end
+        if _point_cylinder(_madd(s0, te, e), c0, u, length, r)[0] < min(f1, f2):
+            t = te
+    p = _madd(s0, t, e)
+    f, q, nu = _point_cylinder(p, c0, u, length, r)
+    n = _neg(nu)
+    if 0.0 < t < 1.0:
+        n = _madd(n, -_dot(n, e) / _dot(e, e), e)
+        n = _div(n, math.sqrt(_dot(n, n)))
+    return f, t, p, n
 
 
 @numba.njit(cache=True)
@@ -897,21 +979,38 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc):
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
     s, t = _seg_seg(s0, s1, c0, c1)
-    seed_a = _madd(s0, s, _sub(s1, s0))
-    seed_b = _madd(c0, t, _sub(c1, c0))
-    d, pa, pb, n = _gjk_epa(
-        _mul(_add(s0, s1), 0.5),
-        ua,
-        0.5 * la,
-        0.0,
-        _mul(_add(c0, c1), 0.5),
-        ub,
-        0.5 * lb,
-        rc,
-        seed_a,
-        seed_b,
-    )
+    ca = _mul(_add(s0, s1), 0.5)
+    cb = _mul(_add(c0, c1), 0.5)
+    d, pa, pb, n, gap = _gjk_epa(
+        ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc,
+        _madd(s0, s, _sub(s1, s0)), _madd(c0, t, _sub(c1, c0)),
+    )  # fmt: skip
+    tol = GJK_TOL * _pair_scale(ca, 0.5 * la, 0.0, cb, 0.5 * lb, rc)
+    if d > 0.0 and gap > tol:
+        # GJK stalled near a segment-to-rim contact: the 1-D convex search is exact there
+        f, _, p, m = _segment_cylinder(s0, s1, c0, ub, lb, rc)
+        if f > 0.0 and f <= d + tol:
+            d = f
+            pa = p
+            pb = _madd(p, f, m)
+            n = m
     return d - rs, _madd(pa, rs, n), pb, n
+
+
+@numba.njit(cache=True)
+def _side_as_capsule(p0, p1, r, c0, c1, rc):
+    """Cylinder (p0, p1, r) nearly touching cylinder (c0, c1, rc) with its side.
+
+    The capsule of its axis contains it and shares its side, so when the capsule's closest
+    point is inside the axis range both distances are equal; that one is exact by the 1-D
+    search of :func:`_segment_cylinder`, where side-to-rim GJK crawls.
+    Returns (ok, d, p_here, p_there, n).
+    """
+    uc, lc = _axis(c0, c1)
+    f, t, p, m = _segment_cylinder(p0, p1, c0, uc, lc, rc)
+    ok = f > r and 1e-9 < t < 1.0 - 1e-9
+    here = _madd(p, r, m)
+    return ok, f - r, here, _madd(here, f - r, m), m
 
 
 @numba.njit(cache=True)
@@ -920,20 +1019,24 @@ def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
     s, t = _seg_seg(a0, a1, b0, b1)
-    seed_a = _madd(a0, s, _sub(a1, a0))
-    seed_b = _madd(b0, t, _sub(b1, b0))
-    return _gjk_epa(
-        _mul(_add(a0, a1), 0.5),
-        ua,
-        0.5 * la,
-        ra,
-        _mul(_add(b0, b1), 0.5),
-        ub,
-        0.5 * lb,
-        rb,
-        seed_a,
-        seed_b,
-    )
+    ca = _mul(_add(a0, a1), 0.5)
+    cb = _mul(_add(b0, b1), 0.5)
+    d, pa, pb, n, gap = _gjk_epa(
+        ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb,
+        _madd(a0, s, _sub(a1, a0)), _madd(b0, t, _sub(b1, b0)),
+    )  # fmt: skip
+    scale = _pair_scale(ca, 0.5 * la, ra, cb, 0.5 * lb, rb)
+    if d > 0.0 and gap > GJK_TOL * scale:
+        # GJK stalled near a side-to-rim contact: redo it as the side's capsule vs cylinder
+        if abs(_dot(n, ua)) < 0.05:
+            ok, d2, p2, q2, m2 = _side_as_capsule(a0, a1, ra, b0, b1, rb)
+            if ok and d2 <= d + GJK_TOL * scale:  # certified, and as close
+                return d2, p2, q2, m2
+        if abs(_dot(n, ub)) < 0.05:
+            ok, d2, p2, q2, m2 = _side_as_capsule(b0, b1, rb, a0, a1, ra)
+            if ok and d2 <= d + GJK_TOL * scale:  # certified, and as close
+                return d2, q2, p2, _neg(m2)
+    return d, pa, pb, n
 
 
 # ---------------------------------------------------------------------------------------------

@@ -398,3 +398,24 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     diag[L.D_QDN] = np.sqrt(qn)
     diag[L.D_STATUS] = status
     return status
+
+
+@nb.njit(cache=True)
+def move_obstacle(obst, k, p, v):
+    """Translate obstacle row k (its primitive and SOI) so its first point is at ``p`` (m) and
+    set its velocity ``v`` (m/s): the sensor update of a real-time loop, allocation-free.
+    Returns False (and changes nothing) when ``k`` is out of range or an input is not finite."""
+    if k < 0 or k >= obst.shape[0] or p.shape[0] != 3 or v.shape[0] != 3:
+        return False
+    for i in range(3):
+        if not (np.isfinite(p[i]) and np.isfinite(v[i])):
+            return False
+    row = obst[k]
+    for i in range(3):
+        d = p[i] - row[L.O_REAL + 1 + i]
+        row[L.O_REAL + 1 + i] += d
+        row[L.O_REAL + 4 + i] += d
+        row[L.O_SOI + 1 + i] += d
+        row[L.O_SOI + 4 + i] += d
+        row[L.O_VEL + i] = v[i]
+    return True

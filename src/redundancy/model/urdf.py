@@ -65,7 +65,7 @@ def _parse(path: Path):
     try:
         root = etree.parse(str(path), etree.XMLParser(remove_blank_text=True)).getroot()
     except etree.XMLSyntaxError as exc:
-        raise ModelError(f"{path.name}: not valid XML ({exc})") from None
+        raise ModelError(f"{path.name}: not valid XML ({_line(exc)})") from None
     capsules = set()
     for link in root.findall("link"):
         for k, col in enumerate(link.findall("collision")):
@@ -76,8 +76,15 @@ def _parse(path: Path):
         urdf = yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False,
                                   load_meshes=False)
     except Exception as exc:  # yourdfpy raises bare KeyError/ValueError/AttributeError
-        raise ModelError(f"{path.name}: malformed URDF ({type(exc).__name__}: {exc})") from None
+        raise ModelError(f"{path.name}: malformed URDF ({type(exc).__name__}: {_line(exc)})"
+                         ) from None
     return urdf, capsules
+
+
+def _line(exc: BaseException) -> str:
+    """First line of an exception's message (errors here are one line)."""
+    msg = str(exc).strip()
+    return msg.splitlines()[0] if msg else type(exc).__name__
 
 
 def _origin(T) -> np.ndarray:
@@ -206,11 +213,12 @@ def _mesh_vertices(mesh, urdf_dir: Path, package_dirs: Sequence[str | Path]) -> 
     try:
         V = np.asarray(trimesh.load(str(f), force="mesh").vertices, dtype=float)
     except Exception as exc:  # trimesh raises many types for unreadable files
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ModelError(f"cannot load mesh {f}: {msg}") from None
+        raise ModelError(f"cannot load mesh {f}: {_line(exc)}") from None
     if V.ndim != 2 or V.shape[0] == 0 or not np.all(np.isfinite(V)):
         raise ModelError(f"cannot load mesh {f}: no (finite) vertices")
     scale = 1.0 if mesh.scale is None else np.asarray(mesh.scale, dtype=float)
+    if np.shape(scale) not in ((), (3,)):
+        raise ModelError(f"mesh {mesh.filename!r}: scale must be 1 or 3 numbers")
     return V * scale
 
 
@@ -264,67 +272,87 @@ def _capsule_along(t: np.ndarray, d: np.ndarray, rc: float) -> tuple[float, floa
 
     For a radius r every vertex lies within r of the segment [lo, hi] with
     ``hi = max(t - s)``, ``lo = min(t + s)``, ``s = sqrt(r^2 - d^2)``; the volume
-    ``pi r^2 (hi - lo) + 4/3 pi r^3`` is minimised over r by a scan and golden section.
+    ``pi r^2 (hi - lo) + 4/3 pi r^3`` is minimised over r by two nested grid scans.
     """
     half = 0.5 * float(t.max() - t.min())
 
-    def shape(r: float) -> tuple[float, float, float, float]:
-        s = np.sqrt(np.maximum(r * r - d * d, 0.0))
-        hi, lo = float(np.max(t - s)), float(np.min(t + s))
-        length = max(hi - lo, 0.0)
-        return math.pi * r * r * length + 4.0 / 3.0 * math.pi * r**3, r, lo, hi
+    def scan(R: np.ndarray):
+        s = np.sqrt(np.maximum(R[:, None] ** 2 - d[None, :] ** 2, 0.0))
+        hi, lo = np.max(t - s, axis=1), np.min(t + s, axis=1)
+        vol = math.pi * R**2 * np.maximum(hi - lo, 0.0) + 4.0 / 3.0 * math.pi * R**3
+        k = int(np.argmin(vol))
+        return k, (float(vol[k]), float(R[k]), float(lo[k]), float(hi[k]))
 
     r_hi = math.hypot(rc, half)  # a sphere on the axis at mid-extent encloses everything
     if r_hi <= rc:
-        return shape(rc)
-    grid = np.linspace(rc, r_hi, 33)
-    vols = [shape(float(r))[0] for r in grid]
-    k = int(np.argmin(vols))
-    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(40):
-        x1, x2 = b - g * (b - a), a + g * (b - a)
-        if shape(x1)[0] < shape(x2)[0]:
-            b = x2
-        else:
-            a = x1
-    best = min((shape(float(grid[k])), shape(0.5 * (a + b))), key=lambda x: x[0])
-    return best
+        return scan(np.array([rc]))[1]
+    R = np.linspace(rc, r_hi, 48)
+    k, coarse = scan(R)
+    _, fine = scan(np.linspace(R[max(k - 1, 0)], R[min(k + 1, 47)], 48))
+    return min(coarse, fine)
+
+
+def _along(Y: np.ndarray, mu: np.ndarray, u: np.ndarray) -> tuple:
+    """Best capsule or cylinder of centred vertices ``Y`` around unit axis ``u``:
+    ``(volume, kind, r, lo, hi, point on the axis, u)``."""
+    v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+    v /= np.linalg.norm(v)
+    w = np.cross(u, v)
+    t = Y @ u
+    c2, rc = min_enclosing_circle(np.column_stack([Y @ v, Y @ w]))
+    off = c2[0] * v + c2[1] * w
+    d = np.linalg.norm(Y - np.outer(t, u) - off, axis=1)
+    rc = max(rc, float(d.max()))
+    cyl = (math.pi * rc * rc * float(t.max() - t.min()), 2, rc, float(t.min()), float(t.max()))
+    vol, r, lo, hi = _capsule_along(t, d, rc)
+    best = cyl if cyl[0] <= vol else (vol, 1, r, lo, hi)
+    return (*best, mu + off, u)
+
+
+def _hull(X: np.ndarray) -> np.ndarray:
+    """The convex-hull vertices of X when scipy is there (same enclosing shapes, fewer
+    points); all of X otherwise or for flat sets."""
+    try:
+        from scipy.spatial import ConvexHull
+
+        return X[ConvexHull(X).vertices]
+    except Exception:  # no scipy, or a degenerate (flat, collinear) set
+        return X
 
 
 def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
     """Smallest capsule, flat cylinder (or sphere) enclosing ``vertices`` (k, 3) (m).
 
     Candidate axes are the three principal axes of the vertices (PCA) and the three axes of
-    their own frame. For each, the axis passes through the centre of the smallest circle
-    enclosing the projected vertices; the cylinder spans the axial extent with that circle's
-    radius, and the capsule radius and segment minimise its volume. The least volume wins
-    (a capsule whose segment shrinks to a point is returned as a sphere). Radii get 1 nm of
+    their own frame; the best one is then refined by a pattern search on the axis direction.
+    For an axis, the axis line passes through the centre of the smallest circle enclosing
+    the projected vertices; the cylinder spans the axial extent with that circle's radius,
+    and the capsule radius and segment minimise its volume. The least volume wins (a
+    capsule whose segment shrinks to a point is returned as a sphere). Radii get 1 nm of
     padding against rounding. Returns ``(kind, p0, p1, radius)``, kind as in ``Robot.bodies``.
     """
-    X = np.asarray(vertices, dtype=float).reshape(-1, 3)
-    X = np.unique(X, axis=0)
+    X = np.unique(np.asarray(vertices, dtype=float).reshape(-1, 3), axis=0)
+    if X.shape[0] > 4:
+        X = _hull(X)
     mu = X.mean(axis=0)
     Y = X - mu
     _, vecs = np.linalg.eigh(Y.T @ Y)
-    best = None
-    for u in [*vecs.T, *np.eye(3)]:
-        u = u / np.linalg.norm(u)
+    best = min((_along(Y, mu, u / np.linalg.norm(u)) for u in [*vecs.T, *np.eye(3)]),
+               key=lambda b: b[0])
+    # PCA axes of a squat or sampled shape can be off by degrees; a pattern search on the
+    # direction (tilts about two perpendicular axes, halving the step) removes that.
+    step = 0.2
+    while step > 1e-3:
+        u = best[-1]
         v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
         v /= np.linalg.norm(v)
         w = np.cross(u, v)
-        t = Y @ u
-        c2, rc = min_enclosing_circle(np.column_stack([Y @ v, Y @ w]))
-        base = mu + c2[0] * v + c2[1] * w
-        d = np.linalg.norm(Y - np.outer(t, u) - (c2[0] * v + c2[1] * w), axis=1)
-        rc = max(rc, float(d.max()))
-        cands = [(math.pi * rc * rc * float(t.max() - t.min()), 2, rc, float(t.min()),
-                  float(t.max()))]
-        vol, r, lo, hi = _capsule_along(t, d, rc)
-        cands.append((vol, 1, r, lo, hi))
-        for cand in cands:
-            if best is None or cand[0] < best[0]:
-                best = (*cand, base, u)
+        trial = min((_along(Y, mu, (u + e) / np.linalg.norm(u + e))
+                     for e in (step * v, -step * v, step * w, -step * w)), key=lambda b: b[0])
+        if trial[0] < best[0] * (1 - 1e-9):
+            best = trial
+        else:
+            step *= 0.5
     _, kind, r, lo, hi, base, u = best
     if kind == 1 and hi <= lo:
         c = base + 0.5 * (lo + hi) * u

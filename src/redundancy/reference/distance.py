@@ -275,10 +275,11 @@ def _closest_triangle(a, b, c) -> tuple[int, float, float, float]:
     return mask, lam[0], lam[1], lam[2]
 
 
-def _closest_tetra(a, b, c, d) -> tuple[int, float, float, float, float]:
+def _closest_tetra(a, b, c, d, lam_abc, e_abc) -> tuple[int, float, float, float, float]:
     """Closest point of tetrahedron abcd to the origin; mask 15 = origin inside.
 
-    Outside (or flat): the best of all four faces, robust for slivers.
+    abc is GJK's previous simplex (closest point weights lam_abc, squared distance e_abc).
+    Outside (or flat): the best of the four faces, robust for slivers.
     """
     ab, ac, ad = b - a, c - a, d - a
     vol = _dot(ab, _cross(ac, ad))
@@ -293,8 +294,8 @@ def _closest_tetra(a, b, c, d) -> tuple[int, float, float, float, float]:
 
     if abs(vol) > 1e-12 * lens and not any(beyond(*f, o) for f, o in faces):
         return 15, 0.25, 0.25, 0.25, 0.25
-    best, mask, w = math.inf, 0, [0.0, 0.0, 0.0, 0.0]
-    for (ip, iq, ir), _ in faces:
+    best, mask, w = e_abc, 7, [*lam_abc, 0.0]
+    for (ip, iq, ir), _ in faces[1:]:  # the faces through the new point d
         p, q, r = verts[ip], verts[iq], verts[ir]
         m, lp, lq, lr = _closest_triangle(p, q, r)
         x = (p * lp + q * lq) + r * lr
@@ -321,8 +322,11 @@ def _combo(lam, pts) -> np.ndarray:
     return _vec(x, y, z)
 
 
-def _gjk_reduce(W: list, A: list) -> tuple[list, list, list, bool]:
-    """Smallest sub-simplex holding the point closest to the origin: (W, A, weights, inside)."""
+def _gjk_reduce(W: list, A: list, lam: list, vv: float) -> tuple[list, list, list, bool]:
+    """Smallest sub-simplex holding the point closest to the origin: (W, A, weights, inside).
+
+    lam, vv: weights and squared distance of the previous simplex (all but the last point).
+    """
     n = len(W)
     if n == 1:
         return W, A, [1.0], False
@@ -331,52 +335,72 @@ def _gjk_reduce(W: list, A: list) -> tuple[list, list, list, bool]:
     elif n == 3:
         mask, *lam = _closest_triangle(W[0], W[1], W[2])
     else:
-        mask, *lam = _closest_tetra(W[0], W[1], W[2], W[3])
+        mask, *lam = _closest_tetra(W[0], W[1], W[2], W[3], lam, vv)
         if mask == 15:
             return W, A, [], True
     keep = [i for i in range(n) if mask & (1 << i)]
     return [W[i] for i in keep], [A[i] for i in keep], [lam[i] for i in keep], False
 
 
-def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
-    """GJK distance between core cylinders; EPA depth when they overlap. (d, pa, pb, n)."""
-    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, scale):
+    """GJK: (overlap, W, A, lam, v, pa); separated: closest point v of a - b, witness pa."""
     tol = GJK_TOL * scale
     touch = 1e-13 * scale
-    dc = cb - ca
     w = seed_a - seed_b
     sa = seed_a
-    if _dot(w, w) <= touch * touch:
+    if _dot(w, w) <= touch * touch:  # the seed is the origin: start from a support point
+        dc = cb - ca
         d0 = dc if _dot(dc, dc) > 0.0 else _vec(1.0, 0.0, 0.0)
         sa = _cyl_support(ca, ua, hha, ra, d0)
         w = sa - _cyl_support(cb, ub, hhb, rb, -d0)
     W, A, lam = [w], [sa], [1.0]
     v = w
-    overlap = False
     for _ in range(GJK_MAX_ITER):
         vv = _dot(v, v)
         if vv <= touch * touch:
-            overlap = True
-            break
+            return True, W, A, lam, v, sa
         sa = _cyl_support(ca, ua, hha, ra, -v)
         w = sa - _cyl_support(cb, ub, hhb, rb, v)
         if vv - _dot(v, w) <= tol * math.sqrt(vv):  # duality gap: |v| (upper - lower)
             break
         pa_old = _combo(lam, A)
-        W, A, lam, inside = _gjk_reduce(W + [w], A + [sa])
+        W, A, lam, inside = _gjk_reduce(W + [w], A + [sa], lam, vv)
         if inside:
-            overlap = True
-            break
+            return True, W, A, lam, v, sa
         v_new = _combo(lam, W)
         if not _dot(v_new, v_new) < vv:  # rounding floor: keep the previous, better point
-            dist = math.sqrt(vv)
-            return dist, pa_old, pa_old - v, (-v) / dist
+            return False, W, A, lam, v, pa_old
         v = v_new
-    if overlap:
-        return _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc)
-    pa = _combo(lam, A)
-    dist = math.sqrt(_dot(v, v))
-    return dist, pa, pa - v, (-v) / dist
+    return False, W, A, lam, v, _combo(lam, A)
+
+
+def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
+    """GJK distance between core cylinders; EPA depth when they overlap: (d, pa, pb, n, gap).
+
+    gap: certified bound on the error of a separated d (m).
+
+    Overlap: b moved out along n by the depth + 1e-6 S, GJK again; the translation tau that
+    brings it exactly into contact gives d = -|tau|, n = tau / |tau| and the contact points.
+    """
+    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+    overlap, W, A, lam, v, pa = _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, scale)
+    if not overlap:
+        dist = math.sqrt(_dot(v, v))
+        n = (-v) / dist
+        low = _dot(n, _cyl_support(cb, ub, hhb, rb, -n) - _cyl_support(ca, ua, hha, ra, n))
+        return dist, pa, pa - v, n, dist - low
+    d, pa, pb, n = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, cb - ca)
+    if d < 0.0:
+        t = n * (1e-6 * scale - d)
+        apart, *_, v2, pa2 = _gjk(ca, ua, hha, ra, cb + t, ub, hhb, rb, seed_a, seed_b + t, scale)
+        tau = t + v2  # b moved by tau exactly touches a at pa2
+        ln = math.sqrt(_dot(tau, tau))
+        if not apart:
+            if ln > 1e-9 * scale:
+                return -ln, pa2, pa2 - tau, tau / ln, 0.0
+            m = (-v2) / math.sqrt(_dot(v2, v2))  # touching: tau is noise, use the contact normal
+            return -ln, pa2, pa2 + (-ln) * m, m, 0.0
+    return d, pa, pb, n, 0.0
 
 
 def _face(vw: np.ndarray, i: int, j: int, k: int) -> tuple[np.ndarray, float]:
@@ -497,8 +521,10 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
         # faces seen from w go; the boundary of their union (the horizon) stays in `edges`
         p = vw[fi[:nf, 0]]
         seen = alive[:nf] & (
-            fn[:nf, 0] * (w[0] - p[:, 0]) + fn[:nf, 1] * (w[1] - p[:, 1])
-            + fn[:nf, 2] * (w[2] - p[:, 2]) > eps
+            fn[:nf, 0] * (w[0] - p[:, 0])
+            + fn[:nf, 1] * (w[1] - p[:, 1])
+            + fn[:nf, 2] * (w[2] - p[:, 2])
+            > eps
         )
         edges: list[tuple[int, int]] = []
         overflow = False
@@ -531,18 +557,54 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
 
     if best_up == math.inf:
         return 0.0, pa_flat, pa_flat, _orient(flat_n, dc)
-    # witnesses: the origin projected on the best face, moved onto each body's support plane
+    # witnesses from the origin's projection on the best face
     i, j, k = best
     _, l0, l1, l2 = _closest_triangle(vw[i], vw[j], vw[k])
     pa = (va[i] * l0 + va[j] * l1) + va[k] * l2
     z = (vw[i] * l0 + vw[j] * l1) + vw[k] * l2
-    pb = pa - z
-    pa = pa + (bha - _dot(bn, pa)) * bn
-    pb = pb + (bhb - _dot(bn, pb)) * bn
-    return -best_up, pa, pb, bn
+    # shared tangential position (the middle of pa and pb = pa - z), each on its support plane
+    m = pa + (-0.5) * z
+    m = m + (-_dot(bn, m)) * bn
+    return -best_up, m + bha * bn, m + bhb * bn, bn
 
 
 # -- pair types and public functions
+
+
+_GOLDEN = 0.6180339887498949
+
+
+def _segment_cylinder(s0, s1, c0, u, length, r):
+    """Golden-section minimum of the (convex) signed distance along segment s0-s1 to the
+    solid cylinder: (s, t, p, n), n exactly normal to the segment for an inside minimum."""
+    e = s1 - s0
+
+    def f(t):
+        return _point_cylinder(s0 + t * e, c0, u, length, r)[0]
+
+    lo, hi = 0.0, 1.0
+    x1, x2 = hi - _GOLDEN, lo + _GOLDEN
+    f1, f2 = f(x1), f(x2)
+    for _ in range(60):
+        if f1 <= f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - _GOLDEN * (hi - lo)
+            f1 = f(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + _GOLDEN * (hi - lo)
+            f2 = f(x2)
+    t = x1 if f1 <= f2 else x2
+    for te in (0.0, 1.0):
+        if f(te) < min(f1, f2):
+            t = te
+    p = s0 + t * e
+    s, _, nu = _point_cylinder(p, c0, u, length, r)
+    n = -nu
+    if 0.0 < t < 1.0:
+        n = n + (-_dot(n, e) / _dot(e, e)) * e
+        n = n / math.sqrt(_dot(n, n))
+    return s, t, p, n
 
 
 def _swept_cylinder(s0, s1, rs, c0, c1, rc) -> Result:
@@ -552,21 +614,48 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc) -> Result:
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
     s, t = _seg_seg(s0, s1, c0, c1)
-    d, pa, pb, n = _gjk_epa(
-        (s0 + s1) * 0.5, ua, 0.5 * la, 0.0, (c0 + c1) * 0.5, ub, 0.5 * lb, rc,
-        s0 + s * (s1 - s0), c0 + t * (c1 - c0),
-    )  # fmt: skip
+    ca, cb = (s0 + s1) * 0.5, (c0 + c1) * 0.5
+    d, pa, pb, n, gap = _gjk_epa(
+        ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc, s0 + s * (s1 - s0), c0 + t * (c1 - c0)
+    )
+    tol = GJK_TOL * _pair_scale(ca, 0.5 * la, 0.0, cb, 0.5 * lb, rc)
+    if d > 0.0 and gap > tol:  # GJK stalled near a segment-to-rim contact: 1-D search
+        f, _, p, m = _segment_cylinder(s0, s1, c0, ub, lb, rc)
+        if f > 0.0 and f <= d + tol:
+            d, pa, pb, n = f, p, p + f * m, m
     return d - rs, pa + rs * n, pb, n
+
+
+def _side_as_capsule(p0, p1, r, c0, c1, rc):
+    """Cylinder (p0, p1, r) by its side vs cylinder (c0, c1, rc): its axis capsule, exact
+    when the capsule's closest point is inside the axis range. (ok, d, p_here, p_there, n)."""
+    uc, lc = _axis(c0, c1)
+    f, t, p, m = _segment_cylinder(p0, p1, c0, uc, lc, rc)
+    ok = f > r and 1e-9 < t < 1.0 - 1e-9
+    here = p + r * m
+    return ok, f - r, here, here + (f - r) * m, m
 
 
 def _cylinder_cylinder(a0, a1, ra, b0, b1, rb) -> Result:
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
     s, t = _seg_seg(a0, a1, b0, b1)
-    return _gjk_epa(
-        (a0 + a1) * 0.5, ua, 0.5 * la, ra, (b0 + b1) * 0.5, ub, 0.5 * lb, rb,
-        a0 + s * (a1 - a0), b0 + t * (b1 - b0),
-    )  # fmt: skip
+    ca, cb = (a0 + a1) * 0.5, (b0 + b1) * 0.5
+    d, pa, pb, n, gap = _gjk_epa(
+        ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb, a0 + s * (a1 - a0), b0 + t * (b1 - b0)
+    )
+    scale = _pair_scale(ca, 0.5 * la, ra, cb, 0.5 * lb, rb)
+    if d > 0.0 and gap > GJK_TOL * scale:
+        # GJK stalls near side-to-rim contacts: redo as capsule (the side) vs cylinder
+        if abs(_dot(n, ua)) < 0.05:
+            ok, d2, p2, q2, m2 = _side_as_capsule(a0, a1, ra, b0, b1, rb)
+            if ok and d2 <= d + GJK_TOL * scale:  # certified, and as close
+                return d2, p2, q2, m2
+        if abs(_dot(n, ub)) < 0.05:
+            ok, d2, p2, q2, m2 = _side_as_capsule(b0, b1, rb, a0, a1, ra)
+            if ok and d2 <= d + GJK_TOL * scale:  # certified, and as close
+                return d2, q2, p2, -m2
+    return d, pa, pb, n
 
 
 def prim_distance(a, b) -> Result:

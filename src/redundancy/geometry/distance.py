@@ -1,0 +1,67 @@
+"""Signed distance between two primitives, with critical points and normal (metres).
+
+:func:`distance` is a thin wrapper over the compiled kernel
+:func:`redundancy.compiled.distance.prim_distance`; see ``docs/geometry.md`` for the
+algorithms and tolerances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..compiled.distance import OUT_SIZE
+from ..compiled.distance import prim_distance as _prim_distance
+from ..exceptions import InputError
+from .primitives import Primitive, _Shape
+
+__all__ = ["DistanceResult", "distance"]
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceResult:
+    """Critical distance between primitives ``a`` and ``b`` (world frame, metres).
+
+    Attributes:
+        distance: signed distance (m), negative when ``a`` and ``b`` overlap. Separated: the
+            exact Euclidean distance. Overlapping: minus the penetration depth along
+            ``normal``, i.e. how far ``b`` must move along ``normal`` to touch ``a``. For
+            sphere and capsule pairs and sphere-cylinder pairs this is exactly the
+            penetration depth (minimum translation distance); pairs of a capsule or cylinder
+            with a cylinder return the overlap of the two supports along ``normal``, an upper
+            bound of the true depth within 1e-9 of the pair size (EPA), so moving ``b`` by
+            ``-distance * normal`` always separates the pair.
+        point_a: critical point on ``a``'s surface (m). Separated: the point of ``a`` closest
+            to ``b``; overlapping: the deepest point of ``a`` inside ``b`` along ``normal``.
+        point_b: critical point on ``b``'s surface (m), likewise; in every case
+            ``point_b - point_a == distance * normal`` (to rounding).
+        normal: unit vector from ``a`` to ``b``: the direction in which ``b`` should move
+            to increase the distance (to separate them when they overlap).
+    """
+
+    distance: float
+    point_a: np.ndarray
+    point_b: np.ndarray
+    normal: np.ndarray
+
+
+def distance(a: Primitive, b: Primitive) -> DistanceResult:
+    """Signed distance (m) and critical points between primitives ``a`` and ``b``.
+
+    Works for every pair of :class:`Sphere`, :class:`Capsule` and :class:`Cylinder`
+    (positions in metres, world frame) and is deterministic and finite in every case
+    (parallel or crossing axes, zero lengths and radii, coincident centres, containment).
+    For an :class:`Obstacle` pass ``obstacle.soi`` (avoidance) or ``obstacle.shape``
+    (collision).
+    """
+    if not isinstance(a, _Shape):
+        raise InputError(f"distance: a must be a Sphere, Capsule or Cylinder, got "
+                         f"{type(a).__name__}")  # fmt: skip
+    if not isinstance(b, _Shape):
+        raise InputError(f"distance: b must be a Sphere, Capsule or Cylinder, got "
+                         f"{type(b).__name__}")  # fmt: skip
+    out = np.empty(OUT_SIZE)
+    d = _prim_distance(a._row, b._row, out)
+    out.flags.writeable = False
+    return DistanceResult(float(d), out[1:4], out[4:7], out[7:10])
