@@ -6,8 +6,9 @@ For each pair type the same seeded random pairs (metres; about 10-20 % overlappi
 through :func:`redundancy.compiled.distance.batch_distance` (one call for all pairs, median
 of repeats) and through ``coal.distance`` in a Python loop that also sets both transforms
 from numpy, as a controller would every step (median of repeats). Prints microseconds per
-pair and the ratio. coal runs with its default request (GJK tolerance 1e-6); our kernels
-certify 1e-12 of the pair size for separated pairs.
+pair and the ratio (coal time / numba time). coal runs with its default request (GJK tolerance
+1e-6) and with GJK tolerance 1e-10, about the accuracy our kernels certify (1e-10 of the pair
+size for separated cylinders, rounding for the closed forms).
 """
 
 from __future__ import annotations
@@ -87,7 +88,8 @@ def main() -> None:
     out = np.empty((n, 10))
     print(f"{n} pairs per type, median of {args.repeats} repeats (numba) / "
           f"{max(3, args.repeats // 3)} (coal), microseconds per pair")  # fmt: skip
-    head = f"{'pair':<19}{'overlap':>8}{'numba':>9}{'  sep/ovl':>15}{'coal':>9}{'ratio':>8}"
+    head = (f"{'pair':<19}{'overlap':>8}{'numba':>9}{'  sep/ovl':>15}{'coal':>9}{'ratio':>8}"
+            f"{'coal-1e-10':>11}{'ratio':>6}")  # fmt: skip
     print(head)
     print("-" * len(head))
     for ka, kb in PAIR_TYPES:
@@ -109,19 +111,23 @@ def main() -> None:
         if coal is not None:
             ga, pa = coal_setup(coal, a)
             gb, pb = coal_setup(coal, b)
-            req, res = coal.DistanceRequest(), coal.DistanceResult()
+            res = coal.DistanceResult()
             ta, tb = coal.Transform3s(), coal.Transform3s()
+            tight = coal.DistanceRequest()
+            tight.gjk_tolerance = 1e-10  # about our certified accuracy
+            tight.gjk_max_iterations = 1000
+            for req in (coal.DistanceRequest(), tight):
 
-            def run_coal(ga=ga, gb=gb, pa=pa, pb=pb, req=req, res=res, ta=ta, tb=tb):
-                for i in range(n):
-                    ta.setRotation(pa[i][0])
-                    ta.setTranslation(pa[i][1])
-                    tb.setRotation(pb[i][0])
-                    tb.setTranslation(pb[i][1])
-                    coal.distance(ga[i], ta, gb[i], tb, req, res)
+                def run_coal(ga=ga, gb=gb, pa=pa, pb=pb, req=req, res=res, ta=ta, tb=tb):
+                    for i in range(n):
+                        ta.setRotation(pa[i][0])
+                        ta.setTranslation(pa[i][1])
+                        tb.setRotation(pb[i][0])
+                        tb.setTranslation(pb[i][1])
+                        coal.distance(ga[i], ta, gb[i], tb, req, res)
 
-            t_coal = median_time(run_coal, max(3, args.repeats // 3)) / n
-            line += f"{t_coal * 1e6:>9.3f}{t_coal / t_nb:>7.0f}x"
+                t_coal = median_time(run_coal, max(3, args.repeats // 3)) / n
+                line += f"{t_coal * 1e6:>9.3f}{t_coal / t_nb:>7.2f}x"
         print(line)
 
     # per-call costs from Python, for scale

@@ -14,6 +14,10 @@ Lengths in metres.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numba
 import numpy as np
 import pytest
@@ -322,6 +326,35 @@ def test_kernels_callable_from_njit_with_row_views():
     scratch = np.zeros((12, 10))
     expect = min(rf.prim_distance(p, obst)[0] for p in prims)
     assert nearest(prims, obst, scratch) == pytest.approx(expect, abs=1e-12)
+
+
+def test_kernels_allocate_nothing_per_pair():
+    """Heap allocations per batch call do not grow with the number of pairs (only the
+    argument boxing at the Python boundary allocates), cylinders and EPA included."""
+    code = """
+import numpy as np
+from numba.core.runtime import rtsys
+import redundancy.compiled.distance as cd
+rng = np.random.default_rng(3)
+rows = np.array([np.r_[float(k % 3), rng.uniform(-0.5, 0.5, 6), 0.3] for k in range(40)])
+rows[rows[:, 0] == 0, 4:7] = rows[rows[:, 0] == 0, 1:4]
+pairs = np.array([(i, j) for i in range(40) for j in range(40)], dtype=np.int64)
+out = np.empty((len(pairs), 10))
+counts = []
+for n in (1, len(pairs)):
+    cd.batch_distance(rows, rows, pairs[:n], out)
+    before = rtsys.get_allocation_stats().alloc
+    cd.batch_distance(rows, rows, pairs[:n], out)
+    counts.append(rtsys.get_allocation_stats().alloc - before)
+assert (out[:, 0] < 0).sum() > 100, "exercise the overlap (EPA) paths too"
+print(counts[0], counts[1])
+"""
+    env = dict(os.environ, NUMBA_NRT_STATS="1")
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    one, many = map(int, res.stdout.split())
+    assert one == many, (one, many)
 
 
 def test_bound_is_a_lower_bound():

@@ -80,10 +80,22 @@ class Controller:
         tasks: any of PositionTask, OrientationTask (sharing one Path), JointLimitTask,
             ObstacleTask, SelfCollisionTask; at most one of each kind.
         damping: FixedDamping or VariableDamping.
-        diagnostics: compute the condition numbers every step (costs ~1 us).
+        diagnostics: compute the condition number and the self distances every step.
+        exact_below: the reported smallest obstacle and self distances are exact below this
+            distance (m); above it they are the capsule lower bound (exact for spheres and
+            capsules, within the end-cap difference for flat cylinders), which spares the
+            exact cylinder queries of pairs far from contact. Avoidance is always exact.
     """
 
-    def __init__(self, robot: Robot, tasks, damping=None, *, diagnostics: bool = True):
+    def __init__(
+        self,
+        robot: Robot,
+        tasks,
+        damping=None,
+        *,
+        diagnostics: bool = True,
+        exact_below: float = 0.1,
+    ):
         self.robot = robot
         self.tasks = list(tasks)
         self.damping = FixedDamping(1.0) if damping is None else damping
@@ -136,6 +148,7 @@ class Controller:
         else:
             raise InputError(f"unknown damping {type(d).__name__}")
         prm[L.P_COND] = 1.0 if diagnostics else 0.0
+        prm[L.P_DEXACT] = as_scalar(exact_below, "exact_below", minimum=0.0)
         if jl is not None:
             if jl.lower.size != n:
                 raise InputError(f"joint limits have {jl.lower.size} joints, the robot {n}")
@@ -169,7 +182,7 @@ class Controller:
             ("segments", segments),
             ("obst", obst),
             ("prm", getattr(self, "prm", self._prm0).copy()),
-            ("ws", np.zeros(int(L.ws_size(n, m)))),
+            ("ws", np.zeros(int(L.ws_size(n, m, k)))),
             ("out", np.zeros(L.out_size(n, m, o, k))),
         ]
         sizes = [np.asarray(a).size for _, a in parts]

@@ -16,11 +16,13 @@ Result row, float64[10]::
     [d, pa_x, pa_y, pa_z, pb_x, pb_y, pb_z, n_x, n_y, n_z]
 
 ``d`` is the signed distance (negative when the primitives overlap), ``pa``/``pb`` the critical
-(witness) points on ``a`` and ``b``, ``n`` the unit normal from ``a`` to ``b``. In every case
-``pb - pa = d * n`` (to rounding), and moving ``b`` by ``-d * n`` when ``d < 0`` separates the
-pair (they end up touching).
+points on ``a`` and ``b`` (closest points; when overlapping, the contact points once ``b`` is
+moved by ``-d * n``), ``n`` the unit normal from ``a`` to ``b``. In every case
+``pb - pa = d * n`` (to rounding), and moving ``b`` by ``-d * n`` when ``d < 0`` brings the
+pair into contact.
 
-Algorithms (see ``docs/geometry.md``):
+Algorithms (details and measured accuracy in ``docs/geometry.md``; ``S`` is the pair size,
+:func:`_pair_scale`):
 
 * a sphere is a capsule with a zero-length segment and a zero-radius cylinder is a capsule of
   radius 0, so every pair without a (fat) cylinder is a pair of *swept segments*: the closest
@@ -29,12 +31,15 @@ Algorithms (see ``docs/geometry.md``):
   its magnitude is exactly the penetration depth (minimum translation distance);
 * sphere-cylinder: the closest point of the solid cylinder to the centre, closed form, exact
   (also the penetration depth);
-* capsule-cylinder and cylinder-cylinder: GJK on the support functions of the core shapes
-  (capsule segment, cylinder) for the distance, and EPA for the penetration depth when the
-  cores overlap. GJK stops when its duality gap is below ``GJK_TOL * S`` (``S`` the size of the
-  pair, see :func:`_pair_scale`), EPA when its gap is below ``EPA_TOL * S``; both have a fixed
-  iteration cap. The EPA depth returned is an upper bound of the true depth (the overlap of the
-  supports along the returned normal, so translating ``b`` by it always separates the pair).
+* capsule-cylinder and cylinder-cylinder, separated: exact shortcuts when the closest points of
+  the axes' capsules fall on the cylinders' sides; otherwise GJK on the support functions of
+  the cores (segment, cylinder), stopped when its duality gap (a certified error bound) is
+  below ``GJK_TOL * S``; where GJK stalls (a segment or side nearly touching a rim) a 1-D
+  convex search along the segment finishes exactly;
+* overlapping: EPA on the cores (gap below ``EPA_TOL * S``, at most ``EPA_MAX_VERTS``), then a
+  second GJK with ``b`` moved out along EPA's normal, which yields the translation ``tau`` that
+  brings ``b`` exactly into contact with ``a``: ``d = -|tau|`` (>= the true depth, within about
+  ``EPA_TOL * S`` of it), ``n = tau / |tau|``, and the contact points.
 
 The kernels allocate nothing on the heap: vectors are tuples of scalars, and the GJK simplex and
 EPA polytope live in fixed-size stack buffers (:func:`_stack_f64`, :func:`_stack_i64`).
@@ -57,7 +62,7 @@ ROW_SIZE = 8
 OUT_SIZE = 10
 
 #: GJK stops when (upper - lower bound of the distance) <= GJK_TOL * S, S the pair size (m).
-GJK_TOL = 1e-12
+GJK_TOL = 1e-10
 GJK_MAX_ITER = 96
 #: EPA stops when (upper - lower bound of the depth) <= EPA_TOL * S.
 EPA_TOL = 1e-9
@@ -624,7 +629,6 @@ def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, buf, scale):
         # duality gap |v|^2 - v.w = |v| (upper - lower bound of the distance)
         if vv - _dot(v, w) <= tol * math.sqrt(vv):
             break
-        pa_old = _simplex_point(buf, n, 12)
         _set3(buf, 3 * n, w)
         _set3(buf, 12 + 3 * n, sa)
         n = _gjk_reduce(buf, n + 1, vv)
@@ -632,8 +636,8 @@ def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, buf, scale):
             return True, n, v, sa
         v_new = _simplex_point(buf, n, 0)
         if not _dot(v_new, v_new) < vv:
-            # rounding floor: keep the previous (better) point and its witness
-            return False, n, v, pa_old
+            # rounding floor (the new simplex contains the old one, so it is no worse)
+            return False, n, v_new, _simplex_point(buf, n, 12)
         v = v_new
     return False, n, v, _simplex_point(buf, n, 12)
 
@@ -645,7 +649,7 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
     Returns (d, pa, pb, n, gap), gap the certified bound on the error of a separated d (m).
     GJK when separated; EPA for the depth when they overlap. EPA pins the depth down much
     better than the contact position, so an overlap is finished by a second GJK run with b
-    moved out along n by the depth (plus 1e-6 S): its closest points give the translation
+    moved out along n by the depth (plus a small gap): its closest points give the translation
     tau that brings b exactly into contact, and the result is d = -|tau|, n = tau / |tau|,
     with the contact points (|tau| >= the true depth, and <= EPA's to first order).
     """
@@ -659,17 +663,20 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
             n, _sub(_cyl_support(cb, ub, hhb, rb, _neg(n)), _cyl_support(ca, ua, hha, ra, n))
         )
         return dist, pa, _sub(pa, v), n, dist - low
-    d, pa, pb, nrm = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, _sub(cb, ca))
+    d, pa, pb, nrm, in_a, in_b = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, _sub(cb, ca))
     if d < 0.0:
-        t = _mul(nrm, 1e-6 * scale - d)
+        # seeded with EPA's contact (points inside a and b) the second GJK starts near its end
+        # the gap: small next to the depth (its product with EPA's normal error is the cost)
+        gap = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))
+        t = _mul(nrm, gap - d)
         apart, _, v2, pa2 = _gjk(
-            ca, ua, hha, ra, _add(cb, t), ub, hhb, rb, seed_a, _add(seed_b, t), buf, scale
+            ca, ua, hha, ra, _add(cb, t), ub, hhb, rb, in_a, _add(in_b, t), buf, scale
         )
         # b moved by tau = t - (their remaining gap) exactly touches a at pa2
         tau = _add(t, v2)
         ln = math.sqrt(_dot(tau, tau))
         if not apart:
-            if ln > 1e-9 * scale:
+            if ln > 1e-8 * scale:
                 return -ln, pa2, _sub(pa2, tau), _div(tau, ln), 0.0
             # (all but) touching: tau is rounding noise, the contact normal is the direction
             m = _div(_neg(v2), math.sqrt(_dot(v2, v2)))
@@ -708,8 +715,9 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
     """Penetration depth of overlapping core cylinders, from the GJK simplex holding 0.
 
     Expands a polytope inside a - b towards its boundary point nearest the origin. Returns
-    (d, pa, pb, n), d <= 0 minus the overlap of the supports along n (an upper bound of the
-    depth, within EPA_TOL * S of it when converged).
+    (d, pa, pb, n, in_a, in_b): d <= 0 minus the overlap of the supports along n (an upper
+    bound of the depth, within EPA_TOL * S of it when converged), witnesses on the support
+    planes, and the contact as points inside a and b (in_a - in_b = the face's closest point).
     """
     vw = numba.carray(_stack_f64(_EPA_VBUF), (EPA_MAX_VERTS, 3))
     va = numba.carray(_stack_f64(_EPA_VBUF), (EPA_MAX_VERTS, 3))
@@ -797,7 +805,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
     if nv < 4:
         # a - b is flat (or thinner): the origin lies on it, touching with zero depth
         n = _orient(flat_n, dc)
-        return 0.0, pa_flat, pa_flat, n
+        return 0.0, pa_flat, pa_flat, n, pa_flat, pa_flat
 
     # -- initial faces, oriented outwards (away from the opposite vertex)
     for f in range(4):
@@ -900,7 +908,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
 
     if best_up == _INF:
         n = _orient(flat_n, dc)
-        return 0.0, pa_flat, pa_flat, n
+        return 0.0, pa_flat, pa_flat, n, pa_flat, pa_flat
     # witnesses from the origin's projection on the best face
     a = (vw[bi, 0], vw[bi, 1], vw[bi, 2])
     b = (vw[bj, 0], vw[bj, 1], vw[bj, 2])
@@ -917,7 +925,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
     # the projection fell on the face's edge) and sit on their body's support plane along n
     m = _madd(pa, -0.5, z)
     m = _madd(m, -_dot(bn, m), bn)
-    return -best_up, _madd(m, bha, bn), _madd(m, bhb, bn), bn
+    return -best_up, _madd(m, bha, bn), _madd(m, bhb, bn), bn, pa, _sub(pa, z)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -976,15 +984,21 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc):
     """Swept segment (s0, s1, rs) vs cylinder (c0, c1, rc > 0): (d, pa, pb, n)."""
     if s0[0] == s1[0] and s0[1] == s1[1] and s0[2] == s1[2]:
         return _sphere_cylinder(s0, rs, c0, c1, rc)
+    s, t = _seg_seg(s0, s1, c0, c1)
+    p = _madd(s0, s, _sub(s1, s0))
+    q = _madd(c0, t, _sub(c1, c0))
+    if 0.0 < t < 1.0:
+        # the capsule around the cylinder's axis touches first on the cylinder's side: exact
+        diff = _sub(q, p)
+        dist = math.sqrt(_dot(diff, diff))
+        if dist > rs + rc:
+            n = _div(diff, dist)
+            return dist - rs - rc, _madd(p, rs, n), _madd(q, -rc, n), n
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
-    s, t = _seg_seg(s0, s1, c0, c1)
     ca = _mul(_add(s0, s1), 0.5)
     cb = _mul(_add(c0, c1), 0.5)
-    d, pa, pb, n, gap = _gjk_epa(
-        ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc,
-        _madd(s0, s, _sub(s1, s0)), _madd(c0, t, _sub(c1, c0)),
-    )  # fmt: skip
+    d, pa, pb, n, gap = _gjk_epa(ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc, p, q)
     tol = GJK_TOL * _pair_scale(ca, 0.5 * la, 0.0, cb, 0.5 * lb, rc)
     if d > 0.0 and gap > tol:
         # GJK stalled near a segment-to-rim contact: the 1-D convex search is exact there
@@ -1014,17 +1028,54 @@ def _side_as_capsule(p0, p1, r, c0, c1, rc):
 
 
 @numba.njit(cache=True)
+def _axis_capsule(p0, p1, r, c0, c1, rc):
+    """Cylinder (p0, p1, r) vs cylinder (c0, c1, rc) through the capsule of the first's axis.
+
+    Exact when the capsule's closest point is inside the axis range (then it is on the
+    cylinder's side); GJK on segment vs cylinder is ~4x cheaper than cylinder vs cylinder.
+    Returns (ok, d, p_here, p_there, n); ok: separated, certified and inside.
+    """
+    u, length = _axis(p0, p1)
+    uc, lc = _axis(c0, c1)
+    s, t = _seg_seg(p0, p1, c0, c1)
+    cc = _mul(_add(c0, c1), 0.5)
+    d, ps, pc, m, gap = _gjk_epa(
+        _mul(_add(p0, p1), 0.5), u, 0.5 * length, 0.0, cc, uc, 0.5 * lc, rc,
+        _madd(p0, s, _sub(p1, p0)), _madd(c0, t, _sub(c1, c0)),
+    )  # fmt: skip
+    along = _dot(_sub(ps, p0), u)
+    scale = _pair_scale(_mul(_add(p0, p1), 0.5), 0.5 * length, 0.0, cc, 0.5 * lc, rc)
+    ok = d > r and gap <= GJK_TOL * scale and 1e-9 * length < along < (1.0 - 1e-9) * length
+    return ok, d - r, _madd(ps, r, m), pc, m
+
+
+@numba.njit(cache=True)
 def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
     """Cylinder (a0, a1, ra > 0) vs cylinder (b0, b1, rb > 0): (d, pa, pb, n)."""
+    s, t = _seg_seg(a0, a1, b0, b1)
+    p = _madd(a0, s, _sub(a1, a0))
+    q = _madd(b0, t, _sub(b1, b0))
+    if 0.0 < s < 1.0 and 0.0 < t < 1.0:
+        # the capsules around the axes (which contain the cylinders) touch side to side, at
+        # points of both cylinders: their distance is the cylinders' (separated pairs only)
+        diff = _sub(q, p)
+        dist = math.sqrt(_dot(diff, diff))
+        if dist > ra + rb:
+            n = _div(diff, dist)
+            return dist - ra - rb, _madd(p, ra, n), _madd(q, -rb, n), n
+    elif 0.0 < t < 1.0:  # b likely touches by its side: try a vs the capsule of b's axis
+        ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
+        if ok:
+            return d2, q2, p2, _neg(m2)
+    elif 0.0 < s < 1.0:
+        ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+        if ok:
+            return d2, p2, q2, m2
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
-    s, t = _seg_seg(a0, a1, b0, b1)
     ca = _mul(_add(a0, a1), 0.5)
     cb = _mul(_add(b0, b1), 0.5)
-    d, pa, pb, n, gap = _gjk_epa(
-        ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb,
-        _madd(a0, s, _sub(a1, a0)), _madd(b0, t, _sub(b1, b0)),
-    )  # fmt: skip
+    d, pa, pb, n, gap = _gjk_epa(ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb, p, q)
     scale = _pair_scale(ca, 0.5 * la, ra, cb, 0.5 * lb, rb)
     if d > 0.0 and gap > GJK_TOL * scale:
         # GJK stalled near a side-to-rim contact: redo it as the side's capsule vs cylinder

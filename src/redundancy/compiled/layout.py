@@ -34,6 +34,7 @@ P_JK = 23  # joint-limit gain (1/s)
 P_OON = 24  # obstacle avoidance on
 P_POSON = 25  # position task on
 P_ORION = 26  # orientation task on
+P_DEXACT = 27  # distances below this (m) are reported exactly; above, as a lower bound
 P_SCALARS = 32
 # blocks of n after the scalars
 B_WV, B_JLO, B_JHI, B_JBETA, B_JW = 0, 1, 2, 3, 4
@@ -50,10 +51,10 @@ D_EO = 4  # orientation error (3), rad
 D_EPN = 7
 D_EON = 8
 D_COND = 9  # condition number of [J_P; J_O] (SI units)
-D_CONDS = 10  # same with J_P divided by the characteristic length
+D_CONDS = 10  # same with J_P divided by the characteristic length (SVD damping only)
 D_WV = 11  # largest diagonal entry of W_v
-D_DOBS = 12  # smallest arm-obstacle distance to the obstacle itself (m)
-D_DSELF = 13  # smallest self distance among the checked pairs (m)
+D_DOBS = 12  # smallest arm-obstacle distance to the obstacle itself (m), see P_DEXACT
+D_DSELF = 13  # smallest self distance among the checked pairs (m), see P_DEXACT
 D_NACT = 14
 D_QDN = 15  # 2-norm of q_dot (rad/s)
 D_PD = 16  # desired position (3)
@@ -77,9 +78,11 @@ def crit_capacity(n, m, o, k):
 
 
 @nb.njit(cache=True)
-def ws_size(n, m):
-    """Scratch floats a step needs for n joints and m bodies."""
-    return 16 * (n + 1) + 16 + 6 * n + 6 * n + n * n + 3 * n + 36 + 6 + 10 + 24 + 6 * n + 8 * m + 8
+def ws_size(n, m, k):
+    """Scratch floats a step needs for n joints, m bodies and k self pairs."""
+    return (
+        16 * (n + 1) + 16 + 6 * n + 6 * n + n * n + 3 * n + 36 + 6 + 10 + 24 + 6 * n + 8 * m + k + 8
+    )
 
 
 def out_size(n: int, m: int, o: int, k: int) -> int:

@@ -51,8 +51,9 @@ def cholesky_solve(A, b, x):
 def sym_eigvals(S, w):
     """Eigenvalues of symmetric S (m x m) into w (m,), ascending; S is overwritten.
 
-    Cyclic Jacobi rotations until the off-diagonal mass is below 1e-30 relative to
-    the diagonal (at most 30 sweeps), accurate to machine precision for small m.
+    Cyclic Jacobi rotations until the off-diagonal mass is below 1e-26 relative to the
+    diagonal's (off-diagonal entries ~1e-13 of the matrix, so the eigenvalues, whose error is
+    quadratic in them, are exact to rounding); at most 30 sweeps, 4 to 6 in practice.
     """
     m = S.shape[0]
     for _ in range(30):
@@ -62,7 +63,7 @@ def sym_eigvals(S, w):
             dia += S[p, p] * S[p, p]
             for q in range(p + 1, m):
                 off += S[p, q] * S[p, q]
-        if off <= 1e-30 * dia or off == 0.0:
+        if off <= 1e-26 * dia:
             break
         for p in range(m - 1):
             for q in range(p + 1, m):

@@ -20,7 +20,7 @@ import numba as nb
 import numpy as np
 
 from . import layout as L
-from .distance import bound_distance, prim_distance
+from .distance import _seg_seg, prim_distance
 from .kinematics import axes_origins_into, ee_jacobian_into, frames_into
 from .layout import ws_size
 from .linalg import cholesky_solve, gerschgorin_lower, gram_into, sym_eigvals
@@ -35,6 +35,22 @@ def smoothstep(x):
     if x >= 1.0:
         return 1.0
     return x * x * (3.0 - 2.0 * x)
+
+
+@nb.njit(cache=True)
+def capsule_bound(a, b):
+    """Lower bound (m) of the distance of packed rows a, b: the distance of the capsules on
+    the same axes and radii, which enclose flat cylinders. Exact for sphere and capsule pairs,
+    and a tight bound for cylinders at the cost of one segment-segment query."""
+    p0 = (a[1], a[2], a[3])
+    p1 = (a[4], a[5], a[6])
+    q0 = (b[1], b[2], b[3])
+    q1 = (b[4], b[5], b[6])
+    s, t = _seg_seg(p0, p1, q0, q1)
+    dx = q0[0] + t * (q1[0] - q0[0]) - p0[0] - s * (p1[0] - p0[0])
+    dy = q0[1] + t * (q1[1] - q0[1]) - p0[1] - s * (p1[1] - p0[1])
+    dz = q0[2] + t * (q1[2] - q0[2]) - p0[2] - s * (p1[2] - p0[2])
+    return np.sqrt(dx * dx + dy * dy + dz * dz) - a[7] - b[7]
 
 
 @nb.njit(cache=True, inline="always")
@@ -102,7 +118,7 @@ def step(buf, idx, q, t):
     path = buf[idx[I_PATH] : idx[I_PATH] + SEG * nseg].reshape((nseg, SEG))
     obst = buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no].reshape((no, L.OBST))
     prm = buf[idx[I_PRM] : idx[I_PRM] + L.P_SCALARS + L.N_BLOCKS * n]
-    ws = buf[idx[I_WS] : idx[I_WS] + ws_size(n, m)]
+    ws = buf[idx[I_WS] : idx[I_WS] + ws_size(n, m, npair)]
     out = buf[idx[I_OUT] : idx[I_OUT] + n + L.DIAG + L.CRIT * L.crit_capacity(n, m, no, npair)]
     pairs = idx[idx[I_PAIRS] : idx[I_PAIRS] + 2 * npair].reshape((npair, 2))
     return _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out)
@@ -149,6 +165,8 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     o_ += 6 * n
     W = ws[o_ : o_ + 8 * m].reshape((max(m, 0), 8))
     o_ += 8 * m
+    lbs = ws[o_ : o_ + npair]
+    o_ += npair
     qd = out[:n]
     diag = out[n : n + L.DIAG]
     cmax = L.crit_capacity(n, m, no, npair)
@@ -233,16 +251,15 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         if wv > wvmax:
             wvmax = wv
     diag[L.D_WV] = wvmax
+    # condition numbers: the scaled one comes free with the SVD damping's eigenvalues
+    diag[L.D_CONDS] = np.nan
+    if dmode == 1:
+        diag[L.D_CONDS] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
+    diag[L.D_COND] = np.nan
     if prm[L.P_COND] > 0.0:
         gram_into(J, 6, 1.0, S)
         sym_eigvals(S, ev)
         diag[L.D_COND] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
-        gram_into(J, 6, lchar, S)
-        sym_eigvals(S, ev)
-        diag[L.D_CONDS] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
-    else:
-        diag[L.D_COND] = np.nan
-        diag[L.D_CONDS] = np.nan
 
     nact = 0
     njl = 0
@@ -302,6 +319,7 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         W[j, 7] = bodies[j, 8]
 
     # --- obstacles: distance to the SOI drives avoidance, to the obstacle itself is reported
+    dexact = prm[L.P_DEXACT]
     dobs = np.inf
     if prm[L.P_OON] > 0.0:
         ow = prm[L.P_OW]
@@ -316,11 +334,13 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
             margin = soi[7] - real[7]
             for j in range(m):
                 bj = W[j]
-                if bound_distance(bj, real) < dobs:
-                    dr = prim_distance(bj, real, dres)
+                lbr = capsule_bound(bj, real)
+                if lbr < dobs:
+                    # exact near the obstacle; far away the (tight) capsule bound will do
+                    dr = prim_distance(bj, real, dres) if lbr < dexact else lbr
                     if dr < dobs:
                         dobs = dr
-                if bound_distance(bj, soi) >= 0.0:
+                if capsule_bound(bj, soi) >= 0.0:
                     continue
                 h = prim_distance(bj, soi, dres)
                 if h >= 0.0:
@@ -352,12 +372,23 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         sw = prm[L.P_SW]
         skg = prm[L.P_SK]
         smode = int(prm[L.P_SMODE])
+        # bounds first; the pair with the smallest bound is solved first, so that the
+        # running minimum prunes most of the exact queries (the result stays exact)
+        pbest = -1
         for p in range(npair):
-            ia = pairs[p, 0]
-            ib = pairs[p, 1]
-            lb = bound_distance(W[ia], W[ib])
+            lbs[p] = capsule_bound(W[pairs[p, 0]], W[pairs[p, 1]])
+            if pbest < 0 or lbs[p] < lbs[pbest]:
+                pbest = p
+        for pp in range(npair):
+            p = pbest if pp == 0 else (pp - 1 if pp - 1 < pbest else pp)
+            lb = lbs[p]
             if lb >= dself and lb >= smargin:
                 continue
+            if lb >= smargin and lb >= dexact:
+                dself = lb  # far from contact: the capsule bound stands for the distance
+                continue
+            ia = pairs[p, 0]
+            ib = pairs[p, 1]
             d = prim_distance(W[ia], W[ib], dres)
             if d < dself:
                 dself = d

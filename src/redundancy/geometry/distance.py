@@ -25,19 +25,20 @@ class DistanceResult:
 
     Attributes:
         distance: signed distance (m), negative when ``a`` and ``b`` overlap. Separated: the
-            exact Euclidean distance. Overlapping: minus the penetration depth along
-            ``normal``, i.e. how far ``b`` must move along ``normal`` to touch ``a``. For
-            sphere and capsule pairs and sphere-cylinder pairs this is exactly the
-            penetration depth (minimum translation distance); pairs of a capsule or cylinder
-            with a cylinder return the overlap of the two supports along ``normal``, an upper
-            bound of the true depth within 1e-9 of the pair size (EPA), so moving ``b`` by
-            ``-distance * normal`` always separates the pair.
+            Euclidean distance (exact for sphere and capsule pairs and sphere-cylinder; for
+            pairs of a capsule or cylinder with a cylinder certified within 1e-10 of the pair
+            size). Overlapping: minus the length of the translation of ``b`` along ``normal``
+            that brings the pair into contact. For sphere and capsule pairs and
+            sphere-cylinder pairs that is exactly the penetration depth (the minimum
+            translation distance); for a capsule or cylinder with a cylinder it is never less
+            than the depth and exceeds it by at most ~1e-9 of the pair size (EPA tolerance).
         point_a: critical point on ``a``'s surface (m). Separated: the point of ``a`` closest
-            to ``b``; overlapping: the deepest point of ``a`` inside ``b`` along ``normal``.
+            to ``b``; overlapping: the point of ``a`` that ``point_b`` meets once ``b`` is moved
+            by ``-distance * normal`` (the deepest point of ``a`` inside ``b``).
         point_b: critical point on ``b``'s surface (m), likewise; in every case
             ``point_b - point_a == distance * normal`` (to rounding).
-        normal: unit vector from ``a`` to ``b``: the direction in which ``b`` should move
-            to increase the distance (to separate them when they overlap).
+        normal: unit vector from ``a`` to ``b``: the direction in which ``b`` should move to
+            increase the distance (to separate them when they overlap).
     """
 
     distance: float

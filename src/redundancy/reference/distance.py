@@ -363,13 +363,12 @@ def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, scale):
         w = sa - _cyl_support(cb, ub, hhb, rb, v)
         if vv - _dot(v, w) <= tol * math.sqrt(vv):  # duality gap: |v| (upper - lower)
             break
-        pa_old = _combo(lam, A)
         W, A, lam, inside = _gjk_reduce(W + [w], A + [sa], lam, vv)
         if inside:
             return True, W, A, lam, v, sa
         v_new = _combo(lam, W)
-        if not _dot(v_new, v_new) < vv:  # rounding floor: keep the previous, better point
-            return False, W, A, lam, v, pa_old
+        if not _dot(v_new, v_new) < vv:  # rounding floor (the new simplex is no worse)
+            return False, W, A, lam, v_new, _combo(lam, A)
         v = v_new
     return False, W, A, lam, v, _combo(lam, A)
 
@@ -379,7 +378,7 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
 
     gap: certified bound on the error of a separated d (m).
 
-    Overlap: b moved out along n by the depth + 1e-6 S, GJK again; the translation tau that
+    Overlap: b moved out along n by the depth + a small gap, GJK again; the translation tau that
     brings it exactly into contact gives d = -|tau|, n = tau / |tau| and the contact points.
     """
     scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
@@ -389,14 +388,15 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
         n = (-v) / dist
         low = _dot(n, _cyl_support(cb, ub, hhb, rb, -n) - _cyl_support(ca, ua, hha, ra, n))
         return dist, pa, pa - v, n, dist - low
-    d, pa, pb, n = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, cb - ca)
-    if d < 0.0:
-        t = n * (1e-6 * scale - d)
-        apart, *_, v2, pa2 = _gjk(ca, ua, hha, ra, cb + t, ub, hhb, rb, seed_a, seed_b + t, scale)
+    d, pa, pb, n, in_a, in_b = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, cb - ca)
+    if d < 0.0:  # second GJK, seeded with EPA's contact (points inside a and b)
+        gap = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))  # small next to the depth
+        t = n * (gap - d)
+        apart, *_, v2, pa2 = _gjk(ca, ua, hha, ra, cb + t, ub, hhb, rb, in_a, in_b + t, scale)
         tau = t + v2  # b moved by tau exactly touches a at pa2
         ln = math.sqrt(_dot(tau, tau))
         if not apart:
-            if ln > 1e-9 * scale:
+            if ln > 1e-8 * scale:
                 return -ln, pa2, pa2 - tau, tau / ln, 0.0
             m = (-v2) / math.sqrt(_dot(v2, v2))  # touching: tau is noise, use the contact normal
             return -ln, pa2, pa2 + (-ln) * m, m, 0.0
@@ -418,8 +418,12 @@ def _orient(n, dc) -> np.ndarray:
     return -n if _dot(n, dc) < 0.0 else n
 
 
-def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
-    """Expanding polytope: depth of overlapping cores (upper bound, EPA_TOL * S when converged)."""
+def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc):
+    """Expanding polytope: depth of overlapping cores (upper bound, EPA_TOL * S when converged).
+
+    Returns (d, pa, pb, n, in_a, in_b): witnesses on the support planes and the contact as
+    points inside a and b.
+    """
     eps = 1e-12 * scale
 
     def support(d):
@@ -475,7 +479,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
                     vw[3], va[3] = wm, sm
                 nv = 4
     if nv < 4:  # a - b is flat: the origin lies on it, touching with zero depth
-        return 0.0, pa_flat, pa_flat, _orient(flat_n, dc)
+        return 0.0, pa_flat, pa_flat, _orient(flat_n, dc), pa_flat, pa_flat
 
     # faces: vertex indices (outward order), unit normal, offset, alive flag
     fi = np.zeros((_EPA_MAX_FACES, 3), dtype=np.int64)
@@ -556,7 +560,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
             break
 
     if best_up == math.inf:
-        return 0.0, pa_flat, pa_flat, _orient(flat_n, dc)
+        return 0.0, pa_flat, pa_flat, _orient(flat_n, dc), pa_flat, pa_flat
     # witnesses from the origin's projection on the best face
     i, j, k = best
     _, l0, l1, l2 = _closest_triangle(vw[i], vw[j], vw[k])
@@ -565,7 +569,7 @@ def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, dc) -> Result:
     # shared tangential position (the middle of pa and pb = pa - z), each on its support plane
     m = pa + (-0.5) * z
     m = m + (-_dot(bn, m)) * bn
-    return -best_up, m + bha * bn, m + bhb * bn, bn
+    return -best_up, m + bha * bn, m + bhb * bn, bn, pa, pa - z
 
 
 # -- pair types and public functions
@@ -611,13 +615,18 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc) -> Result:
     """Swept segment (s0, s1, rs) vs cylinder (c0, c1, rc > 0)."""
     if s0[0] == s1[0] and s0[1] == s1[1] and s0[2] == s1[2]:
         return _sphere_cylinder(s0, rs, c0, c1, rc)
+    s, t = _seg_seg(s0, s1, c0, c1)
+    p, q = s0 + s * (s1 - s0), c0 + t * (c1 - c0)
+    if 0.0 < t < 1.0:  # the capsule around the cylinder's axis touches on its side: exact
+        diff = q - p
+        dist = math.sqrt(_dot(diff, diff))
+        if dist > rs + rc:
+            n = diff / dist
+            return dist - rs - rc, p + rs * n, q + (-rc) * n, n
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
-    s, t = _seg_seg(s0, s1, c0, c1)
     ca, cb = (s0 + s1) * 0.5, (c0 + c1) * 0.5
-    d, pa, pb, n, gap = _gjk_epa(
-        ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc, s0 + s * (s1 - s0), c0 + t * (c1 - c0)
-    )
+    d, pa, pb, n, gap = _gjk_epa(ca, ua, 0.5 * la, 0.0, cb, ub, 0.5 * lb, rc, p, q)
     tol = GJK_TOL * _pair_scale(ca, 0.5 * la, 0.0, cb, 0.5 * lb, rc)
     if d > 0.0 and gap > tol:  # GJK stalled near a segment-to-rim contact: 1-D search
         f, _, p, m = _segment_cylinder(s0, s1, c0, ub, lb, rc)
@@ -636,14 +645,45 @@ def _side_as_capsule(p0, p1, r, c0, c1, rc):
     return ok, f - r, here, here + (f - r) * m, m
 
 
+def _axis_capsule(p0, p1, r, c0, c1, rc):
+    """Cylinder (p0, p1, r) vs cylinder (c0, c1, rc) via the capsule of the first's axis:
+    exact when its closest point is inside the axis range. (ok, d, p_here, p_there, n)."""
+    u, length = _axis(p0, p1)
+    uc, lc = _axis(c0, c1)
+    s, t = _seg_seg(p0, p1, c0, c1)
+    cc = (c0 + c1) * 0.5
+    d, ps, pc, m, gap = _gjk_epa(
+        (p0 + p1) * 0.5, u, 0.5 * length, 0.0, cc, uc, 0.5 * lc, rc,
+        p0 + s * (p1 - p0), c0 + t * (c1 - c0),
+    )  # fmt: skip
+    along = _dot(ps - p0, u)
+    scale = _pair_scale((p0 + p1) * 0.5, 0.5 * length, 0.0, cc, 0.5 * lc, rc)
+    ok = d > r and gap <= GJK_TOL * scale and 1e-9 * length < along < (1.0 - 1e-9) * length
+    return ok, d - r, ps + r * m, pc, m
+
+
 def _cylinder_cylinder(a0, a1, ra, b0, b1, rb) -> Result:
+    s, t = _seg_seg(a0, a1, b0, b1)
+    p, q = a0 + s * (a1 - a0), b0 + t * (b1 - b0)
+    if 0.0 < s < 1.0 and 0.0 < t < 1.0:
+        # the axes' capsules contain the cylinders and touch on both sides: same distance
+        diff = q - p
+        dist = math.sqrt(_dot(diff, diff))
+        if dist > ra + rb:
+            n = diff / dist
+            return dist - ra - rb, p + ra * n, q + (-rb) * n, n
+    elif 0.0 < t < 1.0:  # b likely touches by its side: a vs the capsule of b's axis
+        ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
+        if ok:
+            return d2, q2, p2, -m2
+    elif 0.0 < s < 1.0:
+        ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+        if ok:
+            return d2, p2, q2, m2
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
-    s, t = _seg_seg(a0, a1, b0, b1)
     ca, cb = (a0 + a1) * 0.5, (b0 + b1) * 0.5
-    d, pa, pb, n, gap = _gjk_epa(
-        ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb, a0 + s * (a1 - a0), b0 + t * (b1 - b0)
-    )
+    d, pa, pb, n, gap = _gjk_epa(ca, ua, 0.5 * la, ra, cb, ub, 0.5 * lb, rb, p, q)
     scale = _pair_scale(ca, 0.5 * la, ra, cb, 0.5 * lb, rb)
     if d > 0.0 and gap > GJK_TOL * scale:
         # GJK stalls near side-to-rim contacts: redo as capsule (the side) vs cylinder

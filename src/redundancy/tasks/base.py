@@ -7,14 +7,32 @@ from typing import Protocol
 
 import numpy as np
 
+from ..compiled.distance import prim_distance as _prim_distance
 from ..reference import kinematics as rk
 from ..robot import Robot
+
+
+def row_distance(a: np.ndarray, b: np.ndarray):
+    """(h, p_a, p_b, u) of two packed primitive rows (m): signed distance, critical points
+    and unit direction from a to b. The tasks use the geometry layer's distance kernel
+    (itself held to its plain-numpy twin and to coal by tests/test_distance*.py), so that
+    holding the compiled step to these tasks tests the step's own math."""
+    out = np.empty(10)
+    h = _prim_distance(a, b, out)
+    return h, out[1:4], out[4:7], out[7:10]
 
 
 @dataclass
 class Configuration:
     """A robot at joint angles ``q`` (rad), with frames, axes, origins and the
-    end-effector Jacobian computed once (plain numpy, the reference path)."""
+    end-effector Jacobian computed once (the numpy reference path).
+
+    The frames come from the robot's (compiled) forward kinematics and the world bodies are
+    formed with the kernel's own order of operations, so that the distance queries of the
+    tasks see bit-identical primitives: closest points between flat cylinders can jump under
+    a 1e-16 change where the set of closest points is not a single pair (parallel faces).
+    The Jacobian is the plain-numpy one (:mod:`redundancy.reference.kinematics`).
+    """
 
     robot: Robot
     q: np.ndarray
@@ -26,7 +44,7 @@ class Configuration:
     def __post_init__(self) -> None:
         r = self.robot
         self.q = np.asarray(self.q, dtype=float)
-        self.frames = rk.frames(r.P, r.axes, self.q)
+        self.frames = r.frames(self.q)
         self.axes = np.einsum("nij,nj->ni", self.frames[:-1, :3, :3], r.axes)
         self.origins = self.frames[:-1, :3, 3].copy()
         self.jacobian = rk.jacobian(r.P, r.axes, self.q)
@@ -41,15 +59,17 @@ class Configuration:
     def bodies_world(self) -> np.ndarray:
         """World-frame packed primitives (m, 8) of the robot's bodies."""
         b = self.robot.bodies
+        T = self.frames[b[:, 0].astype(int)]
         out = np.empty((b.shape[0], 8))
-        for j, row in enumerate(b):
-            T = self.frames[int(row[0])]
-            out[j] = [
-                row[1],
-                *(T[:3, :3] @ row[2:5] + T[:3, 3]),
-                *(T[:3, :3] @ row[5:8] + T[:3, 3]),
-                row[8],
-            ]
+        out[:, 0] = b[:, 1]
+        for c, k in ((1, 2), (4, 5)):  # p0, p1: R p + t, summed in the kernel's order
+            out[:, c : c + 3] = (
+                T[:, :3, 0] * b[:, k, None]
+                + T[:, :3, 1] * b[:, k + 1, None]
+                + T[:, :3, 2] * b[:, k + 2, None]
+                + T[:, :3, 3]
+            )
+        out[:, 7] = b[:, 8]
         return out
 
 

@@ -23,8 +23,7 @@ import numpy as np
 from .._validate import as_array, as_scalar
 from ..exceptions import InputError
 from ..motion import Static
-from ..reference.distance import prim_distance
-from .base import Configuration, TaskTerms
+from .base import Configuration, TaskTerms, row_distance
 from .schedule import SCHEDULES, smoothstep
 
 
@@ -111,7 +110,7 @@ class ObstacleTask:
             real, soi, vel = ob.state(t)
             margin = soi[7] - real[7]
             for j in range(W.shape[0]):
-                h, pa, pb, u = prim_distance(W[j], soi)
+                h, pa, pb, u = row_distance(W[j], soi)
                 if h >= 0:
                     continue
                 if self.schedule == "smooth" and margin > 0:
@@ -131,7 +130,7 @@ class ObstacleTask:
         for ob in self.obstacles:
             real = ob.state(t)[0]
             for j in range(W.shape[0]):
-                best = min(best, prim_distance(W[j], real)[0])
+                best = min(best, row_distance(W[j], real)[0])
         return best
 
 

@@ -17,8 +17,7 @@ import numpy as np
 
 from .._validate import as_scalar
 from ..exceptions import InputError
-from ..reference.distance import prim_distance
-from .base import Configuration, TaskTerms
+from .base import Configuration, TaskTerms, row_distance
 from .schedule import SCHEDULES, smoothstep
 
 
@@ -53,7 +52,7 @@ class SelfCollisionTask:
         links = robot.bodies[:, 0].astype(int)
         rows, rates, weights, info = [], [], [], []
         for ia, ib in robot.self_pairs:
-            d, pa, pb, u = prim_distance(W[ia], W[ib])
+            d, pa, pb, u = row_distance(W[ia], W[ib])
             if d >= self.margin:
                 continue
             depth = self.margin - d
@@ -69,4 +68,4 @@ class SelfCollisionTask:
 def min_self_distance(config: Configuration) -> float:
     """Smallest distance (m) over the robot's self pairs."""
     W = config.bodies_world()
-    return min((prim_distance(W[a], W[b])[0] for a, b in config.robot.self_pairs), default=np.inf)
+    return min((row_distance(W[a], W[b])[0] for a, b in config.robot.self_pairs), default=np.inf)
