@@ -175,3 +175,24 @@ def test_move_obstacle_matches_set_obstacle_and_checks_input():
         a.move_obstacle(0, np.array([np.nan, 0, 0]), v)
     with pytest.raises(rd.InputError, match=r"velocity must have shape \(3,\)"):
         a.move_obstacle(0, p, [1.0, 2.0])
+
+
+def test_capsule_bound_is_exact_for_capsules_and_a_bound_for_cylinders():
+    from redundancy.compiled.distance import prim_distance
+    from redundancy.compiled.step import capsule_bound
+
+    rng = np.random.default_rng(9)
+    out = np.zeros(10)
+    for _ in range(5000):
+        rows = []
+        for kind in rng.integers(0, 3, 2):
+            p0, p1 = rng.normal(size=3) * 0.2, rng.normal(size=3) * 0.2
+            rows.append(np.r_[kind, p0, p0 if kind == 0 else p1, rng.uniform(0, 0.1)])
+        a, b = rows
+        if rng.random() < 0.2:  # parallel axes
+            b[4:7] = b[1:4] + (a[4:7] - a[1:4]) * rng.uniform(-1, 1)
+        lb, d = capsule_bound(a, b), prim_distance(a, b, out)
+        if a[0] != 2 and b[0] != 2:
+            assert abs(lb - d) < 1e-12
+        else:
+            assert lb <= d + 1e-9

@@ -85,8 +85,14 @@ def test_jacobi_eigenvalues_match_numpy(seed):
     J = rng.normal(size=(6, 7))
     S = J @ J.T
     w = np.zeros(6)
-    sym_eigvals(S.copy(), w)
+    sym_eigvals(S.copy(), w, np.zeros(18))
     assert np.allclose(w, np.linalg.eigvalsh(S), rtol=1e-10, atol=1e-12)
+    # rank-deficient and repeated eigenvalues too
+    for M in (J[:3].T @ J[:3], np.eye(6) * 2.0, np.diag([1.0, 1, 2, 2, 3, 3])):
+        m = M.shape[0]
+        w = np.zeros(m)
+        sym_eigvals(M.copy(), w, np.zeros(3 * m))
+        assert np.allclose(w, np.linalg.eigvalsh(M), rtol=1e-10, atol=1e-12)
 
 
 def test_cholesky_solve_matches_numpy_and_rejects_indefinite():

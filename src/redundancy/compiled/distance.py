@@ -665,10 +665,11 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b):
         return dist, pa, _sub(pa, v), n, dist - low
     d, pa, pb, nrm, in_a, in_b = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, buf, n, scale, _sub(cb, ca))
     if d < 0.0:
-        # seeded with EPA's contact (points inside a and b) the second GJK starts near its end
-        # the gap: small next to the depth (its product with EPA's normal error is the cost)
-        gap = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))
-        t = _mul(nrm, gap - d)
+        # move b out by the depth plus a clearance small next to it (the clearance times
+        # EPA's normal error is what |tau| may overshoot by); seeded with EPA's contact (points
+        # inside a and b), the second GJK starts close to its answer
+        clear = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))
+        t = _mul(nrm, clear - d)
         apart, _, v2, pa2 = _gjk(
             ca, ua, hha, ra, _add(cb, t), ub, hhb, rb, in_a, _add(in_b, t), buf, scale
         )

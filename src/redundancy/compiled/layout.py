@@ -79,10 +79,14 @@ def crit_capacity(n, m, o, k):
 
 @nb.njit(cache=True)
 def ws_size(n, m, k):
-    """Scratch floats a step needs for n joints, m bodies and k self pairs."""
-    return (
-        16 * (n + 1) + 16 + 6 * n + 6 * n + n * n + 3 * n + 36 + 6 + 10 + 24 + 6 * n + 8 * m + k + 8
-    )
+    """Scratch floats a step needs for n joints, m bodies and k self pairs (the views that
+    :func:`redundancy.compiled.step._step` cuts from it, in order, plus 8 spare)."""
+    frames = 16 * (n + 1) + 16  # F, M
+    jac = 6 * n + 3 * n + 3 * n  # J, Z, O
+    solve = n * n + 3 * n  # A, b, r, x
+    eig = 36 + 6 + 18  # S, ev, etmp
+    rates = 10 + 24 + 6 * n  # dres, vd/wd/xr/eo, spare rows
+    return frames + jac + solve + eig + rates + 8 * m + k + 8
 
 
 def out_size(n: int, m: int, o: int, k: int) -> int:

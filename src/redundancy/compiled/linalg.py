@@ -1,7 +1,7 @@
 """Small dense linear algebra for the control step, allocation-free.
 
 * :func:`cholesky_solve` solves the SPD system A x = b of eq. (3.3.7) in place.
-* :func:`sym_eigvals` gives the eigenvalues of a small symmetric matrix (cyclic Jacobi),
+* :func:`sym_eigvals` gives the eigenvalues of a small symmetric matrix (tridiagonal QL),
   used for the condition number and the minimum singular value of the main-task
   Jacobian (sigma_min^2 = lambda_min(J J^T)).
 * :func:`gerschgorin_lower` is the book's cheap alternative: a lower bound on
@@ -48,54 +48,106 @@ def cholesky_solve(A, b, x):
 
 
 @nb.njit(cache=True)
-def sym_eigvals(S, w):
-    """Eigenvalues of symmetric S (m x m) into w (m,), ascending; S is overwritten.
+def sym_eigvals(S, w, tmp):
+    """Eigenvalues of symmetric S (m x m) into w (m,), ascending; S is overwritten and
+    ``tmp`` is scratch of 3 m floats.
 
-    Cyclic Jacobi rotations until the off-diagonal mass is below 1e-26 relative to the
-    diagonal's (off-diagonal entries ~1e-13 of the matrix, so the eigenvalues, whose error is
-    quadratic in them, are exact to rounding); at most 30 sweeps, 4 to 6 in practice.
+    Householder reduction to tridiagonal form, then implicit QL iterations with Wilkinson
+    shifts (eigenvalues only): about 1000 flops for m = 6, a fifth of cyclic Jacobi.
     """
     m = S.shape[0]
-    for _ in range(30):
-        off = 0.0
-        dia = 0.0
-        for p in range(m):
-            dia += S[p, p] * S[p, p]
-            for q in range(p + 1, m):
-                off += S[p, q] * S[p, q]
-        if off <= 1e-26 * dia:
-            break
-        for p in range(m - 1):
-            for q in range(p + 1, m):
-                apq = S[p, q]
-                if apq == 0.0:
-                    continue
-                theta = (S[q, q] - S[p, p]) / (2.0 * apq)
-                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
-                if theta < 0.0:
-                    t = -t
-                c = 1.0 / np.sqrt(t * t + 1.0)
-                s = t * c
-                for k in range(m):
-                    skp = S[k, p]
-                    skq = S[k, q]
-                    S[k, p] = c * skp - s * skq
-                    S[k, q] = s * skp + c * skq
-                for k in range(m):
-                    spk = S[p, k]
-                    sqk = S[q, k]
-                    S[p, k] = c * spk - s * sqk
-                    S[q, k] = s * spk + c * sqk
+    e = tmp[:m]
+    v = tmp[m : 2 * m]
+    p = tmp[2 * m : 3 * m]
+    # --- tridiagonalise: H S H with H = I - beta v v^T zeroing column k below k+1
+    for k in range(m - 2):
+        sig = 0.0
+        for i in range(k + 1, m):
+            sig += S[i, k] * S[i, k]
+        xn = np.sqrt(sig)
+        if xn == 0.0:
+            continue
+        alpha = -xn if S[k + 1, k] >= 0.0 else xn
+        vv = 0.0
+        for i in range(k + 1, m):
+            v[i] = S[i, k]
+        v[k + 1] -= alpha
+        for i in range(k + 1, m):
+            vv += v[i] * v[i]
+        if vv == 0.0:
+            continue
+        beta = 2.0 / vv
+        kk = 0.0
+        for i in range(k + 1, m):
+            acc = 0.0
+            for j in range(k + 1, m):
+                acc += S[i, j] * v[j]
+            p[i] = beta * acc
+            kk += v[i] * p[i]
+        kk *= 0.5 * beta
+        for i in range(k + 1, m):
+            p[i] -= kk * v[i]  # now q
+        for i in range(k + 1, m):
+            for j in range(k + 1, m):
+                S[i, j] -= v[i] * p[j] + p[i] * v[j]
+        S[k + 1, k] = alpha
+        S[k, k + 1] = alpha
+        for i in range(k + 2, m):
+            S[i, k] = 0.0
+            S[k, i] = 0.0
     for i in range(m):
         w[i] = S[i, i]
+        e[i] = S[i + 1, i] if i + 1 < m else 0.0
+    # --- implicit QL on (w, e)
+    for l in range(m):
+        for _ in range(60):
+            mm = l
+            while mm < m - 1:
+                dd = abs(w[mm]) + abs(w[mm + 1])
+                if abs(e[mm]) <= 1e-16 * dd:
+                    break
+                mm += 1
+            if mm == l:
+                break
+            g = (w[l + 1] - w[l]) / (2.0 * e[l])
+            r = np.hypot(g, 1.0)
+            g = w[mm] - w[l] + e[l] / (g + (r if g >= 0.0 else -r))
+            sn = 1.0
+            c = 1.0
+            pp = 0.0
+            i = mm - 1
+            deflated = False
+            while i >= l:
+                f = sn * e[i]
+                b = c * e[i]
+                r = np.hypot(f, g)
+                e[i + 1] = r
+                if r == 0.0:
+                    w[i + 1] -= pp
+                    e[mm] = 0.0
+                    deflated = True
+                    break
+                sn = f / r
+                c = g / r
+                g = w[i + 1] - pp
+                r = (w[i] - g) * sn + 2.0 * c * b
+                pp = sn * r
+                w[i + 1] = g + pp
+                g = c * r - b
+                i -= 1
+            if deflated:
+                continue
+            w[l] -= pp
+            e[l] = g
+            e[mm] = 0.0
     # insertion sort, m is tiny
     for i in range(1, m):
-        v = w[i]
+        x = w[i]
         j = i - 1
-        while j >= 0 and w[j] > v:
+        while j >= 0 and w[j] > x:
             w[j + 1] = w[j]
             j -= 1
-        w[j + 1] = v
+        w[j + 1] = x
 
 
 @nb.njit(cache=True)

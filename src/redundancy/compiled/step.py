@@ -20,7 +20,7 @@ import numba as nb
 import numpy as np
 
 from . import layout as L
-from .distance import _seg_seg, prim_distance
+from .distance import bound_distance, prim_distance
 from .kinematics import axes_origins_into, ee_jacobian_into, frames_into
 from .layout import ws_size
 from .linalg import cholesky_solve, gerschgorin_lower, gram_into, sym_eigvals
@@ -37,19 +37,53 @@ def smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+@nb.njit(cache=True, inline="always")
+def _clamp01(x):
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
 @nb.njit(cache=True)
 def capsule_bound(a, b):
     """Lower bound (m) of the distance of packed rows a, b: the distance of the capsules on
-    the same axes and radii, which enclose flat cylinders. Exact for sphere and capsule pairs,
-    and a tight bound for cylinders at the cost of one segment-segment query."""
-    p0 = (a[1], a[2], a[3])
-    p1 = (a[4], a[5], a[6])
-    q0 = (b[1], b[2], b[3])
-    q1 = (b[4], b[5], b[6])
-    s, t = _seg_seg(p0, p1, q0, q1)
-    dx = q0[0] + t * (q1[0] - q0[0]) - p0[0] - s * (p1[0] - p0[0])
-    dy = q0[1] + t * (q1[1] - q0[1]) - p0[1] - s * (p1[1] - p0[1])
-    dz = q0[2] + t * (q1[2] - q0[2]) - p0[2] - s * (p1[2] - p0[2])
+    the same axes and radii, which enclose flat cylinders. Exact for sphere and capsule
+    pairs; for cylinders a tight bound at the cost of one segment-segment query (Ericson's
+    clamped closest points, in scalars: about 0.01 us)."""
+    d1x, d1y, d1z = a[4] - a[1], a[5] - a[2], a[6] - a[3]
+    d2x, d2y, d2z = b[4] - b[1], b[5] - b[2], b[6] - b[3]
+    if a[0] == 0.0:  # a sphere is its centre, whatever p1 holds
+        d1x, d1y, d1z = 0.0, 0.0, 0.0
+    if b[0] == 0.0:
+        d2x, d2y, d2z = 0.0, 0.0, 0.0
+    rx, ry, rz = a[1] - b[1], a[2] - b[2], a[3] - b[3]
+    aa = d1x * d1x + d1y * d1y + d1z * d1z
+    ee = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    tiny = 1e-24
+    if aa <= tiny and ee <= tiny:
+        s = 0.0
+        t = 0.0
+    elif aa <= tiny:
+        s = 0.0
+        t = _clamp01(f / ee)
+    else:
+        c = d1x * rx + d1y * ry + d1z * rz
+        if ee <= tiny:
+            t = 0.0
+            s = _clamp01(-c / aa)
+        else:
+            bb = d1x * d2x + d1y * d2y + d1z * d2z
+            den = aa * ee - bb * bb
+            s = _clamp01((bb * f - c * ee) / den) if den > 1e-14 * aa * ee else 0.0
+            t = (bb * s + f) / ee
+            if t < 0.0:
+                t = 0.0
+                s = _clamp01(-c / aa)
+            elif t > 1.0:
+                t = 1.0
+                s = _clamp01((bb - c) / aa)
+    dx = rx + s * d1x - t * d2x
+    dy = ry + s * d1y - t * d2y
+    dz = rz + s * d1z - t * d2z
     return np.sqrt(dx * dx + dy * dy + dz * dz) - a[7] - b[7]
 
 
@@ -155,6 +189,8 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     o_ += 36
     ev = ws[o_ : o_ + 6]
     o_ += 6
+    etmp = ws[o_ : o_ + 18]
+    o_ += 18
     dres = ws[o_ : o_ + 10]
     o_ += 10
     vd = ws[o_ : o_ + 3]
@@ -234,7 +270,7 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     if dmode != 0:
         gram_into(J, 6, lchar, S)
         if dmode == 1:
-            sym_eigvals(S, ev)
+            sym_eigvals(S, ev, etmp)
             lam = ev[0]
         else:
             lam = gerschgorin_lower(S)
@@ -258,7 +294,7 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     diag[L.D_COND] = np.nan
     if prm[L.P_COND] > 0.0:
         gram_into(J, 6, 1.0, S)
-        sym_eigvals(S, ev)
+        sym_eigvals(S, ev, etmp)
         diag[L.D_COND] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf
 
     nact = 0
@@ -374,14 +410,18 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
         smode = int(prm[L.P_SMODE])
         # bounds first; the pair with the smallest bound is solved first, so that the
         # running minimum prunes most of the exact queries (the result stays exact)
+        # (bounding spheres, the cheapest bound, order the work; the capsule bound, tight,
+        # decides whether the exact query is needed)
         pbest = -1
         for p in range(npair):
-            lbs[p] = capsule_bound(W[pairs[p, 0]], W[pairs[p, 1]])
+            lbs[p] = bound_distance(W[pairs[p, 0]], W[pairs[p, 1]])
             if pbest < 0 or lbs[p] < lbs[pbest]:
                 pbest = p
         for pp in range(npair):
             p = pbest if pp == 0 else (pp - 1 if pp - 1 < pbest else pp)
-            lb = lbs[p]
+            if lbs[p] >= dself and lbs[p] >= smargin and lbs[p] >= 0.0:
+                continue  # (the sphere bound only holds when it is >= 0)
+            lb = capsule_bound(W[pairs[p, 0]], W[pairs[p, 1]])
             if lb >= dself and lb >= smargin:
                 continue
             if lb >= smargin and lb >= dexact:

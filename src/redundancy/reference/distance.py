@@ -373,7 +373,7 @@ def _gjk(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b, scale):
     return False, W, A, lam, v, _combo(lam, A)
 
 
-def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
+def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> tuple:
     """GJK distance between core cylinders; EPA depth when they overlap: (d, pa, pb, n, gap).
 
     gap: certified bound on the error of a separated d (m).
@@ -390,8 +390,8 @@ def _gjk_epa(ca, ua, hha, ra, cb, ub, hhb, rb, seed_a, seed_b) -> Result:
         return dist, pa, pa - v, n, dist - low
     d, pa, pb, n, in_a, in_b = _epa(ca, ua, hha, ra, cb, ub, hhb, rb, W, A, lam, scale, cb - ca)
     if d < 0.0:  # second GJK, seeded with EPA's contact (points inside a and b)
-        gap = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))  # small next to the depth
-        t = n * (gap - d)
+        clear = min(1e-5 * scale, max(1e-9 * scale, -0.01 * d))  # small next to the depth
+        t = n * (clear - d)
         apart, *_, v2, pa2 = _gjk(ca, ua, hha, ra, cb + t, ub, hhb, rb, in_a, in_b + t, scale)
         tau = t + v2  # b moved by tau exactly touches a at pa2
         ln = math.sqrt(_dot(tau, tau))
