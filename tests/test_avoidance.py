@@ -6,7 +6,6 @@ import pytest
 
 import redundancy as rd
 from redundancy.reference.distance import prim_distance
-from redundancy.reproduce import scenario_dir
 
 
 def fd_gradient(f, q, h=1e-6):
@@ -65,18 +64,6 @@ def test_self_row_is_the_gradient_of_the_distance():
             assert np.allclose(row, fd_gradient(h, q), atol=1e-6)
             checked += 1
     assert checked >= 20
-
-
-@pytest.fixture(scope="module")
-def runs():
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            cache[name] = rd.load_scenario(scenario_dir() / f"{name}.toml").run().columns
-        return cache[name]
-
-    return get
 
 
 def test_moca_adequate_weight_avoids_and_tiny_weight_collides(runs):

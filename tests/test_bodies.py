@@ -58,3 +58,16 @@ def test_self_pairs_can_be_added_and_dropped():
     assert pairs[0] not in got and (0, 1) in got and len(got) == len(pairs)
     with pytest.raises(rd.ModelError, match="self_pairs"):
         robot.with_self_pairs(add=[(0, 99)])
+
+
+def test_robot_bodies_as_primitives():
+    robot = rd.robots.panda()
+    q = robot.home + 0.1
+    shapes = rd.geometry.robot_bodies(robot, q)
+    W = robot.bodies_world(q)
+    assert len(shapes) == len(W)
+    for s, row in zip(shapes, W, strict=True):
+        assert np.allclose(s.packed(), row)
+    d = rd.geometry.self_distances(robot, q)
+    ref = [prim_distance(W[a], W[b])[0] for a, b in robot.self_pairs]
+    assert np.allclose(d, ref, atol=1e-12)

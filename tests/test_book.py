@@ -4,19 +4,7 @@ import numpy as np
 import pytest
 
 import redundancy as rd
-from redundancy.reproduce import reproduce, scenario_dir
-
-
-@pytest.fixture(scope="module")
-def runs():
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            cache[name] = rd.load_scenario(scenario_dir() / f"{name}.toml").run().columns
-        return cache[name]
-
-    return get
+from redundancy.reproduce import reproduce
 
 
 def test_fig_3_12_position_only_tracks_position_not_orientation(runs):

@@ -154,18 +154,18 @@ class Robot:
         """End-effector pose (4, 4) at ``q`` (rad), world frame, metres."""
         return self.frames(q)[-1]
 
+    def _kinematics(self, q: np.ndarray):
+        """(frames, world axes Z, origins O, end-effector Jacobian J) at a checked ``q``."""
+        n = self.n
+        F, Z, O, J = np.empty((n + 1, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n))
+        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
+        return F, Z, O, J
+
     def jacobian(self, q) -> np.ndarray:
         """Geometric Jacobian (6, n) at ``q``: rows linear velocity (m/s) of the
         end-effector origin, then angular velocity (rad/s), both in the world frame
         (eqs. 3.3.3 and 3.3.5)."""
-        q = self._q(q)
-        n = self.n
-        F = np.empty((n + 1, 4, 4))
-        Z = np.empty((n, 3))
-        O = np.empty((n, 3))
-        J = np.empty((6, n))
-        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
-        return J
+        return self._kinematics(self._q(q))[3]
 
     def point_jacobian(self, q, link: int, point) -> np.ndarray:
         """Linear Jacobian (3, n) of a world ``point`` (m) fixed to ``link`` (0 = base):
@@ -175,11 +175,7 @@ class Robot:
             raise InputError(f"link must be in 0..{self.n}, got {link}")
         p = as_array(point, "point", (3,))
         n = self.n
-        F = np.empty((n + 1, 4, 4))
-        Z = np.empty((n, 3))
-        O = np.empty((n, 3))
-        J = np.empty((6, n))
-        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
+        _, Z, O, _ = self._kinematics(q)
         Jp = np.empty((3, n))
         ck.point_jacobian_into(Z, O, int(link), p, Jp)
         return Jp

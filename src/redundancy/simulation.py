@@ -124,6 +124,12 @@ def simulate(
     if progress:
         from tqdm import tqdm
 
+        try:  # compile (or load) the kernel first, so the bar's rate means something
+            controller.update_obstacles(0.0)
+            controller.step(q, 0.0)
+        except DivergenceError:
+            pass  # reported by the loop below
+
         bar = tqdm(total=steps, unit="step", delay=1.0, leave=False)
     stop = ""
     k = 0

@@ -47,7 +47,9 @@ def capsule_bound(a, b):
     """Lower bound (m) of the distance of packed rows a, b: the distance of the capsules on
     the same axes and radii, which enclose flat cylinders. Exact for sphere and capsule
     pairs; for cylinders a tight bound at the cost of one segment-segment query (Ericson's
-    clamped closest points, in scalars: about 0.01 us)."""
+    clamped closest points). It repeats the clamping of ``compiled.distance._seg_seg`` in
+    scalars because it needs the distance only, not a deterministic witness pair, and runs
+    2.5x faster that way (0.04 us), which matters for 70 self pairs per step."""
     d1x, d1y, d1z = a[4] - a[1], a[5] - a[2], a[6] - a[3]
     d2x, d2y, d2z = b[4] - b[1], b[5] - b[2], b[6] - b[3]
     if a[0] == 0.0:  # a sphere is its centre, whatever p1 holds

@@ -6,6 +6,7 @@ the critical points on both primitives and the unit normal from ``a`` to ``b``; 
 behind it (for use inside other numba kernels) are in :mod:`redundancy.compiled.distance`.
 """
 
+from .bodies import robot_bodies, self_distances
 from .distance import DistanceResult, distance
 from .primitives import (
     CAPSULE,
@@ -33,4 +34,6 @@ __all__ = [
     "distance",
     "from_packed",
     "pack",
+    "robot_bodies",
+    "self_distances",
 ]

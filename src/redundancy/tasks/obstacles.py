@@ -20,26 +20,33 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import as_array, as_scalar
+from .._validate import as_scalar
 from ..exceptions import InputError
+from ..geometry import Capsule, Cylinder, Obstacle, Sphere, from_packed
 from ..motion import Static
 from .base import Configuration, TaskTerms, row_distance
 from .schedule import SCHEDULES, smoothstep
 
 
-def _packed(shape, name: str) -> np.ndarray:
-    row = shape.packed() if hasattr(shape, "packed") else shape
-    return as_array(row, name, (8,))
+def _primitive(value, name: str):
+    """A geometry primitive from a primitive or its packed row (m)."""
+    if isinstance(value, Sphere | Capsule | Cylinder):
+        return value
+    try:
+        return from_packed(value)
+    except InputError as exc:
+        raise InputError(f"{name}: {exc}") from None
 
 
 @dataclass(eq=False)
 class MovingObstacle:
-    """An obstacle primitive with its SOI, translated by ``motion`` (default: standing).
+    """A :class:`redundancy.geometry.Obstacle` (a primitive and its SOI) translated by
+    ``motion`` (default: standing).
 
     Args:
-        shape: a :mod:`redundancy.geometry` primitive or its packed row (m).
-        soi: a larger enclosing primitive, or ``None`` to use ``shape`` inflated by
-            ``soi_margin`` (m).
+        shape: a :mod:`redundancy.geometry` primitive, its packed row (m), or an ``Obstacle``.
+        soi_margin: the SOI is ``shape`` inflated by this margin (m) ...
+        soi: ... or this larger primitive.
         motion: :mod:`redundancy.motion` object giving offset(t) and velocity(t).
     """
 
@@ -50,22 +57,14 @@ class MovingObstacle:
     name: str = ""
 
     def __post_init__(self) -> None:
-        self.row = _packed(self.shape, "obstacle shape")
-        m = as_scalar(self.soi_margin, "soi_margin", minimum=0.0)
-        if self.soi is None:
-            s = self.row.copy()
-            s[7] += m
-            if int(s[0]) == 2:  # flat cylinder: extend both ends by the margin too
-                ax = s[4:7] - s[1:4]
-                ln = np.linalg.norm(ax)
-                if ln > 0:
-                    s[1:4] -= ax / ln * m
-                    s[4:7] += ax / ln * m
-            self.soi_row = s
+        if isinstance(self.shape, Obstacle):
+            ob = self.shape
         else:
-            self.soi_row = _packed(self.soi, "obstacle soi")
-            if int(self.soi_row[0]) != int(self.row[0]) and self.soi_row[7] < self.row[7]:
-                raise InputError("obstacle soi must enclose the obstacle")
+            soi = None if self.soi is None else _primitive(self.soi, "obstacle soi")
+            ob = Obstacle(_primitive(self.shape, "obstacle shape"), self.soi_margin, soi)
+        self.obstacle = ob
+        self.row = ob.shape.packed()
+        self.soi_row = ob.soi.packed()
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(real row, soi row, velocity) at time t (s)."""
@@ -83,8 +82,8 @@ class ObstacleTask:
 
     Args:
         obstacles: list of :class:`MovingObstacle`.
-        weight: W_c (1/m^2, >= 0). A weight in the book's mm units is 1e6 times smaller
-            than ours would need to be... see docs/units: W[SI] = 1e6 W[mm].
+        weight: W_c (1/m^2, >= 0); a weight in the book's millimetre units converts as
+            W[SI] = 1e6 W[mm] (docs/scenarios.md).
         gain: K_c (1/s).
         schedule: ``"fixed"`` or ``"smooth"`` (see :mod:`redundancy.tasks.schedule`).
     """
@@ -148,4 +147,4 @@ def obstacle_rows(obstacles: list, t: float) -> np.ndarray:
     return out
 
 
-__all__ = ["MovingObstacle", "ObstacleTask", "as_array", "obstacle_rows"]
+__all__ = ["MovingObstacle", "ObstacleTask", "obstacle_rows"]
