@@ -43,7 +43,7 @@ def desired_into(path, t, pd, Rd, vd, wd):
     """Desired position pd (m), rotation Rd, velocity vd (m/s), angular velocity wd (rad/s)."""
     K = path.shape[0]
     k = 0
-    while k < K - 1 and t > path[k, SEG_T1]:
+    while k < K - 1 and t >= path[k, SEG_T1]:
         k += 1
     seg = path[k]
     t0, t1 = seg[SEG_T0], seg[SEG_T1]
@@ -54,7 +54,7 @@ def desired_into(path, t, pd, Rd, vd, wd):
     else:
         s = 1.0
         sdot = 0.0
-    if s <= 0.0:
+    if s < 0.0:  # before the segment: at rest; at its start the rate is already on
         s = 0.0
         sdot = 0.0
     elif s >= 1.0:

@@ -59,12 +59,12 @@ def segment_row(t0, t1, p0, R0, p1, R1, mode: str = "linear") -> np.ndarray:
 def desired(path: np.ndarray, t: float):
     """(p_d, R_d, v_d, omega_d) at time t (s) on the segment rows ``path``."""
     k = 0
-    while k < len(path) - 1 and t > path[k, SEG_T1]:
+    while k < len(path) - 1 and t >= path[k, SEG_T1]:
         k += 1
     seg = path[k]
     dur = seg[SEG_T1] - seg[SEG_T0]
     s, sdot = ((t - seg[SEG_T0]) / dur, 1.0 / dur) if dur > 0 else (1.0, 0.0)
-    if s <= 0.0 or s >= 1.0:
+    if s < 0.0 or s >= 1.0:
         s, sdot = min(max(s, 0.0), 1.0), 0.0
     p0, p1 = seg[SEG_P0 : SEG_P0 + 3], seg[SEG_P1 : SEG_P1 + 3]
     R0 = seg[SEG_R0 : SEG_R0 + 9].reshape(3, 3)
