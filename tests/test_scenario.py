@@ -98,6 +98,11 @@ CASES = [
         r"^obstacles\[0\]\.radius: must be >= 0",
     ),
     (
+        "task weight shape",
+        _set(["tasks", "position", "weight"], [1.0, 2.0]),
+        r"^tasks\.position: position weight must be a scalar or have shape \(3,\)",
+    ),
+    (
         "joint index",
         _set(["tasks", "joint_limits"], {"joints": [9], "weight": 1.0}),
         r"^tasks\.joint_limits\.joints: must list joints 1\.\.7",
@@ -193,7 +198,20 @@ def test_divergence_stops_with_reason():
 def test_target_out_of_reach_stops_the_run():
     raw = broken(_set(["max_position_error"], 1.0))  # 1 mm in this file's units
     raw["tasks"]["position"]["gain"] = 0.0
+    raw["tasks"]["position"]["weight"] = 1e-4  # 100 per m^2, against a damping of 1000
     raw["damping"]["value"] = 1000.0
     res = build_scenario(raw).run()
     assert not res.completed and "out of reach" in res.stop_reason
     assert 1 < len(res) < 201
+
+
+def test_dh_robot_in_a_scenario_runs():
+    raw = {
+        "robot": {"dh": {"a": [0.3, 0.3, 0.2], "d": [0, 0, 0], "alpha_deg": [0, 0, 0]}},
+        "dt": 0.01,
+        "duration": 1.0,
+        "path": {"waypoints": [{"time": 0.5, "position": [0.5, 0.3, 0.0]}]},
+        "tasks": {"position": {"weight": 1e4, "gain": 10.0}},
+    }
+    res = build_scenario(raw).run()
+    assert res.completed and res.columns["ep_norm"][-1] < 0.01

@@ -73,6 +73,9 @@ class Table:
         return v
 
     def array(self, key: str, shape, default=..., *, minimum=None) -> np.ndarray:
+        if key not in self.data and default is not ...:
+            self.used.add(key)
+            return np.asarray(default, dtype=float)  # defaults are ours, not checked
         v = self.raw(key, default)
         try:
             a = np.asarray(v, dtype=float)
@@ -350,9 +353,11 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
 
     tasks = []
     tk = top.table("tasks", {})
+    where = "tasks"
     try:
         if tk.has("position"):
             t = tk.table("position")
+            where = t.where
             tasks.append(
                 PositionTask(
                     path,
@@ -363,6 +368,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             t.done()
         if tk.has("orientation"):
             t = tk.table("orientation")
+            where = t.where
             tasks.append(
                 OrientationTask(
                     path,
@@ -374,6 +380,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             t.done()
         if tk.has("joint_limits"):
             t = tk.table("joint_limits")
+            where = t.where
             lower = t.angles("lower", (n,), np.array(robot.lower))
             upper = t.angles("upper", (n,), np.array(robot.upper))
             weight = np.full(n, t.number("weight", minimum=0.0))
@@ -398,6 +405,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         ]
         if tk.has("obstacles"):
             t = tk.table("obstacles")
+            where = t.where
             if not obstacles:
                 raise ScenarioError("tasks.obstacles: no [[obstacles]] are defined")
             tasks.append(
@@ -414,6 +422,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             tasks.append(ObstacleTask(obstacles, 0.0, 0.0, "fixed"))
         if tk.has("self_collision"):
             t = tk.table("self_collision")
+            where = t.where
             tasks.append(
                 SelfCollisionTask(
                     t.number("margin", positive=True) * s,
@@ -425,6 +434,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             t.done()
         tk.done()
         dm = top.table("damping", {})
+        where = "damping"
         mode_d = dm.string("mode", ("fixed", "variable"), "fixed")
         if mode_d == "fixed":
             damping = FixedDamping(dm.array("value", None, 1.0, minimum=0.0))
@@ -441,11 +451,12 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         if not isinstance(book, dict):
             raise ScenarioError("book: must be a table")
         top.done()
+        where = "tasks"
         controller = Controller(robot, tasks, damping)
     except ScenarioError:
         raise
     except RedundancyError as exc:
-        raise ScenarioError(str(exc)) from None
+        raise ScenarioError(f"{where}: {exc}") from None
     return Scenario(
         name,
         title,
