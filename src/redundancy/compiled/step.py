@@ -378,8 +378,8 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
                     dr = prim_distance(bj, real, dres) if lbr < dexact else lbr
                     if dr < dobs:
                         dobs = dr
-                if capsule_bound(bj, soi) >= 0.0:
-                    continue
+                if ow <= 0.0 or capsule_bound(bj, soi) >= 0.0:
+                    continue  # (weight 0: obstacles only measured, as in soca_off)
                 h = prim_distance(bj, soi, dres)
                 if h >= 0.0:
                     continue

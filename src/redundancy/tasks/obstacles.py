@@ -105,7 +105,7 @@ class ObstacleTask:
         W = config.bodies_world()
         links = config.robot.bodies[:, 0].astype(int)
         rows, rates, weights, info = [], [], [], []
-        for k, ob in enumerate(self.obstacles):
+        for k, ob in enumerate(self.obstacles if self.weight > 0 else []):
             real, soi, vel = ob.state(t)
             margin = soi[7] - real[7]
             for j in range(W.shape[0]):
