@@ -32,7 +32,10 @@ Algorithms (details and measured accuracy in ``docs/geometry.md``; ``S`` is the 
 * sphere-cylinder: the closest point of the solid cylinder to the centre, closed form, exact
   (also the penetration depth);
 * capsule-cylinder and cylinder-cylinder, separated: exact shortcuts when the closest points of
-  the axes' capsules fall on the cylinders' sides; otherwise GJK on the support functions of
+  the axes' capsules fall on the cylinders' sides; then certified fast paths (a segment end by
+  the closed form, a segment or side against a rim circle by Newton, a rim over an end face,
+  rim against rim by Newton on the direction), each accepted only when it passes GJK's own
+  duality-gap test (:func:`_certified`); otherwise GJK on the support functions of
   the cores (segment, cylinder), stopped when its duality gap (a certified error bound) is
   below ``GJK_TOL * S``; where GJK stalls (a segment or side nearly touching a rim) a 1-D
   convex search along the segment finishes exactly;
@@ -980,6 +983,275 @@ def _segment_cylinder(s0, s1, c0, u, length, r):
     return f, t, p, n
 
 
+# ---------------------------------------------------------------------------------------------
+# certified fast paths (separated pairs): closed forms / Newton, accepted by the GJK criterion
+# ---------------------------------------------------------------------------------------------
+
+#: the fast paths only answer distances above FAST_MIN * S (smaller ones go to GJK)
+FAST_MIN = 1e-6
+_FAST_NEWTON = 12  # Newton iteration cap (quadratic convergence: typically 3-5)
+_FAST_STEP = 1e-8  # Newton stops after an update below this (the next would be ~1e-16)
+
+
+@numba.njit(cache=True)
+def _certified(ca, ua, hha, ra, cb, ub, hhb, rb, pa, pb, scale):
+    """Is (pa on a, pb on b) a closest pair? (ok, d, n), by GJK's stopping rule.
+
+    ``d = |pb - pa|`` is an upper bound of the distance (two points of the solids) and
+    ``n . (h_b(-n) - h_a(n))`` at ``n = (pb - pa) / d`` a lower bound (supports): accepted
+    when they agree to ``GJK_TOL * S``, exactly the certificate GJK stops on.
+    """
+    diff = _sub(pb, pa)
+    dd = _dot(diff, diff)
+    lim = FAST_MIN * scale
+    if not dd > lim * lim:
+        return False, 0.0, diff
+    d = math.sqrt(dd)
+    n = _div(diff, d)
+    low = _dot(n, _sub(_cyl_support(cb, ub, hhb, rb, _neg(n)), _cyl_support(ca, ua, hha, ra, n)))
+    return d - low <= GJK_TOL * scale, d, n
+
+
+@numba.njit(cache=True)
+def _seg_rim(s0, e, s, cr, u, r):
+    """Closest approach of the segment s0 + s e (s in [0, 1]) to the circle (centre cr,
+    unit normal u, radius r): Newton on the squared distance from the guess s, clamped to
+    [0, 1]. Returns (s, p, q): parameter, point of the segment, nearest point of the circle.
+    """
+    w0 = _sub(s0, cr)
+    z0 = _dot(w0, u)
+    ez = _dot(e, u)
+    pw = _madd(w0, -z0, u)
+    pe = _madd(e, -ez, u)
+    aa = _dot(pe, pe)
+    for _ in range(_FAST_NEWTON):
+        rad = _madd(pw, s, pe)
+        rho = math.sqrt(_dot(rad, rad))
+        if not rho > 0.0:
+            break
+        z = z0 + s * ez
+        drho = _dot(rad, pe) / rho
+        g1 = z * ez + (rho - r) * drho
+        g2 = ez * ez + drho * drho + (rho - r) * (aa - drho * drho) / rho
+        if not g2 > 0.0:
+            break
+        s_new = _clamp01(s - g1 / g2)
+        step = abs(s_new - s)
+        s = s_new
+        if step <= _FAST_STEP:
+            break
+    p = _madd(s0, s, e)
+    w = _sub(p, cr)
+    rad = _madd(w, -_dot(w, u), u)
+    rr = math.sqrt(_dot(rad, rad))
+    er = _div(rad, rr) if rr > 0.0 else _perp(u)
+    return s, p, _madd(cr, r, er)
+
+
+@numba.njit(cache=True)
+def _rim_rim(ca, ua, hha, ra, cb, ub, hhb, rb, n):
+    """Rim against rim: Newton on the direction n for w(n) = h'_b(-n) - h'_a(n) parallel to n
+    (support points; the maximiser of the concave dual), from the guess n. Returns the last
+    support points (xa, xb). Each step solves (d I + sum r/rho t t^T) delta = w - (w.n) n,
+    t the rim tangents (the supports' Jacobians), by two Sherman-Morrison updates.
+    """
+    xa = _cyl_support(ca, ua, hha, ra, n)
+    xb = _cyl_support(cb, ub, hhb, rb, _neg(n))
+    for _ in range(_FAST_NEWTON):
+        w = _sub(xb, xa)
+        d = _dot(w, n)
+        if not d > 0.0:
+            break
+        res = _madd(w, -d, n)
+        ta = _cross(ua, n)
+        tb = _cross(ub, n)
+        rha = math.sqrt(_dot(ta, ta))
+        rhb = math.sqrt(_dot(tb, tb))
+        if not (rha > 1e-9 and rhb > 1e-9):
+            break
+        ta = _div(ta, rha)
+        tb = _div(tb, rhb)
+        al = ra / rha
+        be = rb / rhb
+        # M0 = d I + al ta ta^T:  M0^-1 v = (v - al / (d + al) (ta.v) ta) / d
+        k = al / (d + al)
+        x = _div(_madd(res, -k * _dot(ta, res), ta), d)
+        y = _div(_madd(tb, -k * _dot(ta, tb), ta), d)
+        delta = _madd(x, -be * _dot(tb, x) / (1.0 + be * _dot(tb, y)), y)
+        # backtracking: the dual (the lower bound d) must not decrease
+        for _ in range(4):
+            m = _add(n, delta)
+            m = _div(m, math.sqrt(_dot(m, m)))
+            ya = _cyl_support(ca, ua, hha, ra, m)
+            yb = _cyl_support(cb, ub, hhb, rb, _neg(m))
+            if _dot(_sub(yb, ya), m) >= d:
+                break
+            delta = _mul(delta, 0.25)
+        else:
+            break  # no ascent: a kink (side or face contact), not rim to rim
+        n = m
+        xa = ya
+        xb = yb
+        if _dot(delta, delta) <= _FAST_STEP * _FAST_STEP:
+            break
+    return xa, xb
+
+
+@numba.njit(cache=True)
+def _rim_face(ca, ua, hha, ra, cb, ub, hhb, rb, sb):
+    """a's lowest point over b's end face (sb = +1 top, -1 bottom): (ok, xa, q), q its foot on
+    the face plane; ok when the foot is inside the face and a is above it."""
+    nf = _mul(ub, sb)
+    cf = _madd(cb, hhb, nf)
+    xa = _cyl_support(ca, ua, hha, ra, _neg(nf))
+    h = _dot(nf, _sub(xa, cf))
+    q = _madd(xa, -h, nf)
+    rq = _sub(q, cf)
+    lim = rb * (1.0 - 1e-9)
+    return h > 0.0 and _dot(rq, rq) < lim * lim, xa, q
+
+
+@numba.njit(cache=True)
+def _end_candidate(pe, sign, e, la, c0, ub, lb, rc):
+    """Segment end pe vs the cylinder, closed form: (ok, q). The distance along the segment
+    is convex, so the end is the minimum when the segment leaves its closest point q
+    (sign = +1 for the s = 0 end, -1 for s = 1; strictly, so flat ties go to GJK)."""
+    f, qc, _ = _point_cylinder(pe, c0, ub, lb, rc)
+    return sign * _dot(e, _sub(qc, pe)) < -1e-9 * la * f, qc
+
+
+@numba.njit(cache=True)
+def _swept_cylinder_fast(s0, s1, s, p, c0, c1, rc):
+    """Certified segment (s0, s1) vs cylinder (c0, c1, rc) when not side to side:
+    (ok, d, pa, pb, n) for the cores (the caller adds the capsule radius).
+
+    An end of the segment against the cylinder (closed form), else the segment's inside
+    against the nearer rim (Newton from the axes' closest parameter s); certified by the
+    supports, else not ok.
+    """
+    ua, la = _axis(s0, s1)
+    ub, lb = _axis(c0, c1)
+    if not (la > 0.0 and lb > 0.0):
+        return False, 0.0, p, p, ua
+    ca = _mul(_add(s0, s1), 0.5)
+    cb = _mul(_add(c0, c1), 0.5)
+    hha = 0.5 * la
+    hhb = 0.5 * lb
+    scale = _pair_scale(ca, hha, 0.0, cb, hhb, rc)
+    e = _sub(s1, s0)
+    # the end nearer the axes' closest point first
+    first = s1 if s > 0.5 else s0
+    second = s0 if s > 0.5 else s1
+    for k in range(2):
+        pe = first if k == 0 else second
+        sign = -1.0 if (s > 0.5) == (k == 0) else 1.0
+        hit, qc = _end_candidate(pe, sign, e, la, c0, ub, lb, rc)
+        if hit:
+            ok, d, n = _certified(ca, ua, hha, 0.0, cb, ub, hhb, rc, pe, qc, scale)
+            if ok:
+                return True, d, pe, qc, n
+            break
+    cr = c1 if _dot(_sub(p, cb), ub) >= 0.0 else c0
+    ss, ps, qr = _seg_rim(s0, e, s, cr, ub, rc)
+    if 0.0 < ss < 1.0:
+        ok, d, n = _certified(ca, ua, hha, 0.0, cb, ub, hhb, rc, ps, qr, scale)
+        if ok:
+            return True, d, ps, qr, n
+    return False, 0.0, p, p, ua
+
+
+@numba.njit(cache=True)
+def _side_rim(a0, a1, ra, ua, ca, b0, b1, rb, t, q):
+    """b's side against a's rim (the one on q's side of a's centre): b's axis segment vs the
+    rim circle by Newton from parameter t (q its point). (ok, pa, pb): ok when the segment's
+    closest point is strictly inside it and clear of b's radius."""
+    cr = a1 if _dot(_sub(q, ca), ua) >= 0.0 else a0
+    tt, pt, qr = _seg_rim(b0, _sub(b1, b0), t, cr, ua, ra)
+    m = _sub(pt, qr)
+    mm = math.sqrt(_dot(m, m))
+    ok = 1e-9 < tt < 1.0 - 1e-9 and mm > rb
+    return ok, qr, (_madd(pt, -rb / mm, m) if ok else pt)
+
+
+@numba.njit(cache=True)
+def _cc_candidate(c, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale):
+    """Candidate c of :func:`_cylinder_cylinder_fast`, certified: (ok, d, pa, pb, n).
+    0: b's side vs a's rim, 1: a's side vs b's rim, 2: rim vs rim, 3: a's rim over b's
+    nearer end face, 4: b's rim over a's."""
+    hha = 0.5 * math.sqrt(_dot(_sub(a1, a0), _sub(a1, a0)))
+    hhb = 0.5 * math.sqrt(_dot(_sub(b1, b0), _sub(b1, b0)))
+    if c == 0:
+        ok, xa, xb = _side_rim(a0, a1, ra, ua, ca, b0, b1, rb, t, q)
+    elif c == 1:
+        ok, xb, xa = _side_rim(b0, b1, rb, ub, cb, a0, a1, ra, s, p)
+    elif c == 2:
+        diff = _sub(q, p)
+        dd = _dot(diff, diff)
+        ok = dd > 0.0
+        xa = p
+        xb = q
+        if ok:
+            xa, xb = _rim_rim(ca, ua, hha, ra, cb, ub, hhb, rb, _div(diff, math.sqrt(dd)))
+    elif c == 3:
+        ok, xa, xb = _rim_face(ca, ua, hha, ra, cb, ub, hhb, rb, 1.0 if t > 0.5 else -1.0)
+    else:
+        ok, xb, xa = _rim_face(cb, ub, hhb, rb, ca, ua, hha, ra, 1.0 if s > 0.5 else -1.0)
+    if ok:
+        return _certified5(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale)
+    return False, 0.0, xa, xb, ua
+
+
+@numba.njit(cache=True)
+def _certified5(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale):
+    """:func:`_certified` returning the points too: (ok, d, xa, xb, n)."""
+    ok, d, n = _certified(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale)
+    return ok, d, xa, xb, n
+
+
+@numba.njit(cache=True)
+def _cylinder_cylinder_fast(a0, a1, ra, b0, b1, rb, s, t, p, q):
+    """Certified cylinder vs cylinder when the axes' capsules do not touch side to side:
+    (ok, d, pa, pb, n). s, t, p, q: the axes' closest parameters and points.
+
+    Candidates, each certified by the supports, the likely ones first: a side against the
+    other's rim (axis segment vs rim circle, Newton) or a rim over the other's end face
+    (closed form), then rim against rim (Newton on the direction).
+    """
+    ua, la = _axis(a0, a1)
+    ub, lb = _axis(b0, b1)
+    if not (la > 0.0 and lb > 0.0):
+        return False, 0.0, p, q, ua
+    ca = _mul(_add(a0, a1), 0.5)
+    cb = _mul(_add(b0, b1), 0.5)
+    hha = 0.5 * la
+    hhb = 0.5 * lb
+    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+    t_in = 0.0 < t < 1.0
+    s_in = 0.0 < s < 1.0
+    one_in = t_in or s_in
+    # sides first when their axis is inside, else the faces; then rim-rim
+    c0 = 0 if t_in else (1 if s_in else 3)
+    c1 = 1 if t_in else (0 if s_in else 4)
+    c3 = 3 if one_in else 0
+    c4 = 4 if one_in else 1
+    ok, d, xa, xb, n = _cc_candidate(c0, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale)
+    if ok:
+        return True, d, xa, xb, n
+    ok, d, xa, xb, n = _cc_candidate(c1, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale)
+    if ok:
+        return True, d, xa, xb, n
+    ok, d, xa, xb, n = _cc_candidate(2, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale)
+    if ok:
+        return True, d, xa, xb, n
+    ok, d, xa, xb, n = _cc_candidate(c3, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale)
+    if ok:
+        return True, d, xa, xb, n
+    ok, d, xa, xb, n = _cc_candidate(c4, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale)
+    if ok:
+        return True, d, xa, xb, n
+    return False, 0.0, p, q, ua
+
+
 @numba.njit(cache=True)
 def _swept_cylinder(s0, s1, rs, c0, c1, rc):
     """Swept segment (s0, s1, rs) vs cylinder (c0, c1, rc > 0): (d, pa, pb, n)."""
@@ -995,6 +1267,10 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc):
         if dist > rs + rc:
             n = _div(diff, dist)
             return dist - rs - rc, _madd(p, rs, n), _madd(q, -rc, n), n
+    else:
+        ok, d, pa, pb, n = _swept_cylinder_fast(s0, s1, s, p, c0, c1, rc)
+        if ok:
+            return d - rs, _madd(pa, rs, n), pb, n
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
     ca = _mul(_add(s0, s1), 0.5)
@@ -1064,14 +1340,18 @@ def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
         if dist > ra + rb:
             n = _div(diff, dist)
             return dist - ra - rb, _madd(p, ra, n), _madd(q, -rb, n), n
-    elif 0.0 < t < 1.0:  # b likely touches by its side: try a vs the capsule of b's axis
-        ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
-        if ok:
-            return d2, q2, p2, _neg(m2)
-    elif 0.0 < s < 1.0:
-        ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+    else:
+        ok, d2, p2, q2, m2 = _cylinder_cylinder_fast(a0, a1, ra, b0, b1, rb, s, t, p, q)
         if ok:
             return d2, p2, q2, m2
+        if 0.0 < t < 1.0:  # b likely touches by its side: try a vs the capsule of b's axis
+            ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
+            if ok:
+                return d2, q2, p2, _neg(m2)
+        elif 0.0 < s < 1.0:
+            ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+            if ok:
+                return d2, p2, q2, m2
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
     ca = _mul(_add(a0, a1), 0.5)

@@ -611,6 +611,196 @@ def _segment_cylinder(s0, s1, c0, u, length, r):
     return s, t, p, n
 
 
+# -- certified fast paths (separated pairs): closed forms / Newton, accepted by GJK's criterion
+
+FAST_MIN = 1e-6
+_FAST_NEWTON = 12
+_FAST_STEP = 1e-8
+
+
+def _certified(ca, ua, hha, ra, cb, ub, hhb, rb, pa, pb, scale):
+    """(ok, d, n): is (pa on a, pb on b) a closest pair, by GJK's support-gap rule?"""
+    diff = pb - pa
+    dd = _dot(diff, diff)
+    lim = FAST_MIN * scale
+    if not dd > lim * lim:
+        return False, 0.0, diff
+    d = math.sqrt(dd)
+    n = diff / d
+    low = _dot(n, _cyl_support(cb, ub, hhb, rb, -n) - _cyl_support(ca, ua, hha, ra, n))
+    return d - low <= GJK_TOL * scale, d, n
+
+
+def _seg_rim(s0, e, s, cr, u, r):
+    """Segment s0 + s e vs the circle (cr, normal u, radius r): Newton on the squared
+    distance from s, clamped to [0, 1]. (s, p, q), q the circle's nearest point."""
+    w0 = s0 - cr
+    z0 = _dot(w0, u)
+    ez = _dot(e, u)
+    pw = w0 + (-z0) * u
+    pe = e + (-ez) * u
+    aa = _dot(pe, pe)
+    for _ in range(_FAST_NEWTON):
+        rad = pw + s * pe
+        rho = math.sqrt(_dot(rad, rad))
+        if not rho > 0.0:
+            break
+        z = z0 + s * ez
+        drho = _dot(rad, pe) / rho
+        g1 = z * ez + (rho - r) * drho
+        g2 = ez * ez + drho * drho + (rho - r) * (aa - drho * drho) / rho
+        if not g2 > 0.0:
+            break
+        s_new = _clamp01(s - g1 / g2)
+        step = abs(s_new - s)
+        s = s_new
+        if step <= _FAST_STEP:
+            break
+    p = s0 + s * e
+    w = p - cr
+    rad = w + (-_dot(w, u)) * u
+    rr = math.sqrt(_dot(rad, rad))
+    er = rad / rr if rr > 0.0 else _perp(u)
+    return s, p, cr + r * er
+
+
+def _rim_rim(ca, ua, hha, ra, cb, ub, hhb, rb, n):
+    """Rim vs rim: damped Newton on the direction n (dual maximiser). Last supports (xa, xb)."""
+    xa = _cyl_support(ca, ua, hha, ra, n)
+    xb = _cyl_support(cb, ub, hhb, rb, -n)
+    for _ in range(_FAST_NEWTON):
+        w = xb - xa
+        d = _dot(w, n)
+        if not d > 0.0:
+            break
+        res = w + (-d) * n
+        ta = _cross(ua, n)
+        tb = _cross(ub, n)
+        rha = math.sqrt(_dot(ta, ta))
+        rhb = math.sqrt(_dot(tb, tb))
+        if not (rha > 1e-9 and rhb > 1e-9):
+            break
+        ta = ta / rha
+        tb = tb / rhb
+        al = ra / rha
+        be = rb / rhb
+        k = al / (d + al)
+        x = (res + (-k * _dot(ta, res)) * ta) / d
+        y = (tb + (-k * _dot(ta, tb)) * ta) / d
+        delta = x + (-be * _dot(tb, x) / (1.0 + be * _dot(tb, y))) * y
+        for _ in range(4):
+            m = n + delta
+            m = m / math.sqrt(_dot(m, m))
+            ya = _cyl_support(ca, ua, hha, ra, m)
+            yb = _cyl_support(cb, ub, hhb, rb, -m)
+            if _dot(yb - ya, m) >= d:
+                break
+            delta = delta * 0.25
+        else:
+            break  # no ascent: a kink (side or face contact), not rim to rim
+        n, xa, xb = m, ya, yb
+        if _dot(delta, delta) <= _FAST_STEP * _FAST_STEP:
+            break
+    return xa, xb
+
+
+def _rim_face(ca, ua, hha, ra, cb, ub, hhb, rb, sb):
+    """a's lowest point over b's end face sb (+1 top, -1 bottom): (ok, xa, foot)."""
+    nf = ub * sb
+    cf = cb + hhb * nf
+    xa = _cyl_support(ca, ua, hha, ra, -nf)
+    h = _dot(nf, xa - cf)
+    q = xa + (-h) * nf
+    rq = q - cf
+    lim = rb * (1.0 - 1e-9)
+    return h > 0.0 and _dot(rq, rq) < lim * lim, xa, q
+
+
+def _end_candidate(pe, sign, e, la, c0, ub, lb, rc):
+    """Segment end vs the cylinder (closed form): (ok, q); ok when the segment leaves q."""
+    f, qc, _ = _point_cylinder(pe, c0, ub, lb, rc)
+    return sign * _dot(e, qc - pe) < -1e-9 * la * f, qc
+
+
+def _swept_cylinder_fast(s0, s1, s, p, c0, c1, rc):
+    """Certified segment vs cylinder (not side to side): (ok, d, pa, pb, n) of the cores."""
+    ua, la = _axis(s0, s1)
+    ub, lb = _axis(c0, c1)
+    if not (la > 0.0 and lb > 0.0):
+        return False, 0.0, p, p, ua
+    ca, cb = (s0 + s1) * 0.5, (c0 + c1) * 0.5
+    hha, hhb = 0.5 * la, 0.5 * lb
+    scale = _pair_scale(ca, hha, 0.0, cb, hhb, rc)
+    e = s1 - s0
+    first, second = (s1, s0) if s > 0.5 else (s0, s1)
+    for k in range(2):
+        pe = first if k == 0 else second
+        sign = -1.0 if (s > 0.5) == (k == 0) else 1.0
+        hit, qc = _end_candidate(pe, sign, e, la, c0, ub, lb, rc)
+        if hit:
+            ok, d, n = _certified(ca, ua, hha, 0.0, cb, ub, hhb, rc, pe, qc, scale)
+            if ok:
+                return True, d, pe, qc, n
+            break
+    cr = c1 if _dot(p - cb, ub) >= 0.0 else c0
+    ss, ps, qr = _seg_rim(s0, e, s, cr, ub, rc)
+    if 0.0 < ss < 1.0:
+        ok, d, n = _certified(ca, ua, hha, 0.0, cb, ub, hhb, rc, ps, qr, scale)
+        if ok:
+            return True, d, ps, qr, n
+    return False, 0.0, p, p, ua
+
+
+def _side_rim(a0, a1, ra, ua, ca, b0, b1, rb, t, q):
+    """b's side vs a's rim (b's axis segment vs the rim circle, Newton): (ok, pa, pb)."""
+    cr = a1 if _dot(q - ca, ua) >= 0.0 else a0
+    tt, pt, qr = _seg_rim(b0, b1 - b0, t, cr, ua, ra)
+    m = pt - qr
+    mm = math.sqrt(_dot(m, m))
+    ok = 1e-9 < tt < 1.0 - 1e-9 and mm > rb
+    return ok, qr, (pt + (-rb / mm) * m if ok else pt)
+
+
+def _cylinder_cylinder_fast(a0, a1, ra, b0, b1, rb, s, t, p, q):
+    """Certified cylinder vs cylinder (not side to side): (ok, d, pa, pb, n)."""
+    ua, la = _axis(a0, a1)
+    ub, lb = _axis(b0, b1)
+    if not (la > 0.0 and lb > 0.0):
+        return False, 0.0, p, q, ua
+    ca, cb = (a0 + a1) * 0.5, (b0 + b1) * 0.5
+    hha, hhb = 0.5 * la, 0.5 * lb
+    scale = _pair_scale(ca, hha, ra, cb, hhb, rb)
+    t_in, s_in = 0.0 < t < 1.0, 0.0 < s < 1.0
+    one_in = t_in or s_in
+    order = (  # sides first when their axis is inside, else the faces; then rim-rim
+        (0 if t_in else (1 if s_in else 3)),
+        (1 if t_in else (0 if s_in else 4)),
+        2,
+        (3 if one_in else 0),
+        (4 if one_in else 1),
+    )
+    for c in order:
+        if c == 0:
+            ok, xa, xb = _side_rim(a0, a1, ra, ua, ca, b0, b1, rb, t, q)
+        elif c == 1:
+            ok, xb, xa = _side_rim(b0, b1, rb, ub, cb, a0, a1, ra, s, p)
+        elif c == 2:
+            diff = q - p
+            dd = _dot(diff, diff)
+            ok = dd > 0.0
+            if ok:
+                xa, xb = _rim_rim(ca, ua, hha, ra, cb, ub, hhb, rb, diff / math.sqrt(dd))
+        elif c == 3:
+            ok, xa, xb = _rim_face(ca, ua, hha, ra, cb, ub, hhb, rb, 1.0 if t > 0.5 else -1.0)
+        else:
+            ok, xb, xa = _rim_face(cb, ub, hhb, rb, ca, ua, hha, ra, 1.0 if s > 0.5 else -1.0)
+        if ok:
+            ok, d, n = _certified(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale)
+            if ok:
+                return True, d, xa, xb, n
+    return False, 0.0, p, q, ua
+
+
 def _swept_cylinder(s0, s1, rs, c0, c1, rc) -> Result:
     """Swept segment (s0, s1, rs) vs cylinder (c0, c1, rc > 0)."""
     if s0[0] == s1[0] and s0[1] == s1[1] and s0[2] == s1[2]:
@@ -623,6 +813,10 @@ def _swept_cylinder(s0, s1, rs, c0, c1, rc) -> Result:
         if dist > rs + rc:
             n = diff / dist
             return dist - rs - rc, p + rs * n, q + (-rc) * n, n
+    else:
+        ok, d, pa, pb, n = _swept_cylinder_fast(s0, s1, s, p, c0, c1, rc)
+        if ok:
+            return d - rs, pa + rs * n, pb, n
     ua, la = _axis(s0, s1)
     ub, lb = _axis(c0, c1)
     ca, cb = (s0 + s1) * 0.5, (c0 + c1) * 0.5
@@ -672,14 +866,18 @@ def _cylinder_cylinder(a0, a1, ra, b0, b1, rb) -> Result:
         if dist > ra + rb:
             n = diff / dist
             return dist - ra - rb, p + ra * n, q + (-rb) * n, n
-    elif 0.0 < t < 1.0:  # b likely touches by its side: a vs the capsule of b's axis
-        ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
-        if ok:
-            return d2, q2, p2, -m2
-    elif 0.0 < s < 1.0:
-        ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+    else:
+        ok, d2, p2, q2, m2 = _cylinder_cylinder_fast(a0, a1, ra, b0, b1, rb, s, t, p, q)
         if ok:
             return d2, p2, q2, m2
+        if 0.0 < t < 1.0:  # b likely touches by its side: a vs the capsule of b's axis
+            ok, d2, p2, q2, m2 = _axis_capsule(b0, b1, rb, a0, a1, ra)
+            if ok:
+                return d2, q2, p2, -m2
+        elif 0.0 < s < 1.0:
+            ok, d2, p2, q2, m2 = _axis_capsule(a0, a1, ra, b0, b1, rb)
+            if ok:
+                return d2, p2, q2, m2
     ua, la = _axis(a0, a1)
     ub, lb = _axis(b0, b1)
     ca, cb = (a0 + a1) * 0.5, (b0 + b1) * 0.5
