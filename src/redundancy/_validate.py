@@ -13,9 +13,12 @@ def as_array(value, name: str, shape: tuple[int | None, ...] | None = None) -> n
     Raises :class:`InputError` naming ``name`` on a wrong shape, type or a non-finite entry.
     """
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
     except (TypeError, ValueError):
         raise InputError(f"{name} must be numeric, got {type(value).__name__}") from None
+    if raw.dtype.kind not in "iuf":  # no strings, booleans, complex or ragged objects
+        raise InputError(f"{name} must be numeric, got {_describe(value)}")
+    arr = raw.astype(np.float64, copy=False)
     if shape is not None:
         ok = arr.ndim == len(shape) and all(
             s is None or s == d for s, d in zip(shape, arr.shape, strict=False)
@@ -27,6 +30,20 @@ def as_array(value, name: str, shape: tuple[int | None, ...] | None = None) -> n
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got a NaN or inf")
     return arr
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else type(value).__name__
+
+
+def as_index(value, name: str, lo: int, hi: int) -> int:
+    """``value`` as an int in [lo, hi] (no floats, strings or booleans)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise InputError(f"{name} must be an integer, got {_describe(value)}")
+    if not lo <= int(value) <= hi:
+        raise InputError(f"{name} must be in {lo}..{hi}, got {value}")
+    return int(value)
 
 
 def as_scalar(value, name: str, *, minimum: float | None = None, positive: bool = False) -> float:

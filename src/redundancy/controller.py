@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import as_array, as_scalar
+from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
 from .compiled.step import (
     I_AXES,
@@ -36,7 +36,8 @@ from .compiled.step import (
 from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
-from .exceptions import DivergenceError, InputError
+from .exceptions import DivergenceError, InputError, UnreachableError
+from .geometry import from_packed
 from .path import Path
 from .robot import Robot
 from .tasks import (
@@ -96,6 +97,10 @@ class Controller:
         diagnostics: bool = True,
         exact_below: float = 0.1,
     ):
+        if not isinstance(robot, Robot):
+            raise InputError(f"robot must be a redundancy.Robot, got {type(robot).__name__}")
+        if isinstance(tasks, str) or not hasattr(tasks, "__iter__"):
+            raise InputError(f"tasks must be a list of tasks, got {type(tasks).__name__}")
         self.robot = robot
         self.tasks = list(tasks)
         self.damping = FixedDamping(1.0) if damping is None else damping
@@ -116,6 +121,9 @@ class Controller:
             kinds.get(ObstacleTask),
             kinds.get(SelfCollisionTask),
         )
+        for task in (pos, ori):
+            if task is not None:
+                _check_reach(robot, task.path)
         if pos is not None and ori is not None and pos.path is not ori.path:
             raise InputError("the position and orientation tasks must share one Path")
         self.obstacle_task = ob
@@ -139,6 +147,8 @@ class Controller:
         prm[L.P_LCHAR] = robot.characteristic_length
         if isinstance(d, FixedDamping):
             prm[L.P_DMODE] = 0
+            if d.value.ndim > 1 or d.value.size not in (1, n):
+                raise InputError(f"damping value must be a scalar or have shape ({n},)")
             blk[L.B_WV] = np.broadcast_to(d.value, (n,))
         elif isinstance(d, VariableDamping):
             prm[L.P_DMODE] = 1 if d.bound == "svd" else 2
@@ -211,9 +221,11 @@ class Controller:
         The result is a view into the controller's buffer, overwritten by the next step.
         Raises :class:`DivergenceError` when the rates cannot be computed.
         """
-        if q.__class__ is not np.ndarray or q.dtype is not _F64:
+        if q.__class__ is not np.ndarray or q.dtype is not _F64 or q.ndim != 1:
             q = as_array(q, "q", (self.robot.n,))
-        status = _step_kernel(self._buf, self._idx, q, float(t))
+        if t.__class__ is not float:
+            t = as_scalar(t, "t")
+        status = _step_kernel(self._buf, self._idx, q, t)
         if status == 4:
             as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
@@ -222,6 +234,7 @@ class Controller:
 
     def set_path(self, path: Path) -> None:
         """Replace the desired pose trajectory (the tasks keep their weights)."""
+        _check_reach(self.robot, path)
         self.path = path
         self._pack(np.ascontiguousarray(path.segments), self.obst.copy())
 
@@ -232,11 +245,11 @@ class Controller:
     def set_obstacle(self, k: int, *, shape=None, soi=None, velocity=None, enabled=None) -> None:
         """Update obstacle ``k`` between steps, e.g. from a sensor: its packed world primitive
         ``shape`` (8,) (m), its ``soi`` (8,), ``velocity`` (3,) (m/s), ``enabled``."""
-        if not 0 <= k < self.obst.shape[0]:
-            raise InputError(f"obstacle index must be in 0..{self.obst.shape[0] - 1}, got {k}")
+        k = as_index(k, "obstacle index", 0, self.obst.shape[0] - 1)
         row = self.obst[k]
         if shape is not None:
             s = as_array(getattr(shape, "packed", lambda: shape)(), "shape", (8,))
+            from_packed(s)  # checks the kind and the radius
             if soi is None:  # keep the same SOI clearance around the moved shape
                 soi_new = row[L.O_SOI : L.O_SOI + 8].copy()
                 off = s[1:4] - row[L.O_REAL + 1 : L.O_REAL + 4]
@@ -245,9 +258,9 @@ class Controller:
                 row[L.O_SOI : L.O_SOI + 8] = soi_new
             row[L.O_REAL : L.O_REAL + 8] = s
         if soi is not None:
-            row[L.O_SOI : L.O_SOI + 8] = as_array(
-                getattr(soi, "packed", lambda: soi)(), "soi", (8,)
-            )
+            soi_row = as_array(getattr(soi, "packed", lambda: soi)(), "soi", (8,))
+            from_packed(soi_row)  # checks the kind and the radius
+            row[L.O_SOI : L.O_SOI + 8] = soi_row
         if velocity is not None:
             row[L.O_VEL : L.O_VEL + 3] = as_array(velocity, "velocity", (3,))
         if enabled is not None:
@@ -258,11 +271,13 @@ class Controller:
         centre (sphere) or first axis point (capsule, cylinder) is at ``position`` (m), and
         set its ``velocity`` (m/s). Both must be float64 arrays of shape (3,)."""
         p, v = position, velocity
-        if p.__class__ is not np.ndarray or p.dtype is not _F64:
+        if p.__class__ is not np.ndarray or p.dtype is not _F64 or p.ndim != 1:
             p = as_array(position, "position", (3,))
-        if v.__class__ is not np.ndarray or v.dtype is not _F64:
+        if v.__class__ is not np.ndarray or v.dtype is not _F64 or v.ndim != 1:
             v = as_array(velocity, "velocity", (3,))
-        if not _move_obstacle(self.obst, int(k), p, v):
+        if k.__class__ is not int:
+            k = as_index(k, "obstacle index", 0, max(self.obst.shape[0] - 1, 0))
+        if not _move_obstacle(self.obst, k, p, v):
             as_array(p, "position", (3,))
             as_array(v, "velocity", (3,))
             raise InputError(f"obstacle index must be in 0..{self.obst.shape[0] - 1}, got {k}")
@@ -286,6 +301,8 @@ class Controller:
     def value(self, name: str) -> float:
         """A scalar diagnostic of the last step: 'ep_norm', 'eo_norm', 'cond', 'cond_scaled',
         'wv', 'dmin_obstacle', 'dmin_self', 'n_active', 'qd_norm', 'sigma_min', 'penetration'."""
+        if name not in DIAG_NAMES:
+            raise InputError(f"unknown diagnostic {name!r}; choose from {sorted(DIAG_NAMES)}")
         return float(self.diag[DIAG_NAMES[name]])
 
     def active(self) -> list[Constraint]:
@@ -305,6 +322,29 @@ class Controller:
                 )
             )
         return out
+
+
+def reach(robot: Robot) -> float:
+    """An upper bound (m) on how far the end effector gets from the first joint's origin:
+    the sum of the distances between consecutive frame origins."""
+    F = robot.frames(robot.home)
+    return float(np.sum(np.linalg.norm(np.diff(F[:, :3, 3], axis=0), axis=1)))
+
+
+def _check_reach(robot: Robot, path) -> None:
+    """UnreachableError when a pose of ``path`` lies beyond the arm's reach."""
+    if not isinstance(path, Path):
+        raise InputError(f"path must be a redundancy.Path, got {type(path).__name__}")
+    base = robot.frames(robot.home)[0, :3, 3]
+    r = reach(robot)
+    for seg in path.segments:
+        for p in (seg[2:5], seg[5:8]):
+            d = float(np.linalg.norm(p - base))
+            if d > r + 1e-9:
+                raise UnreachableError(
+                    f"target {np.round(p, 4).tolist()} m is {d:.3f} m from the base; "
+                    f"the arm reaches at most {r:.3f} m"
+                )
 
 
 DIAG_NAMES = {

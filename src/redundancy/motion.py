@@ -36,6 +36,10 @@ class Linear:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "velocity_mps", as_array(self.velocity_mps, "velocity", (3,)))
+        t0 = as_scalar(self.t_start, "t_start")
+        t1 = self.t_stop if self.t_stop == np.inf else as_scalar(self.t_stop, "t_stop")
+        object.__setattr__(self, "t_start", t0)
+        object.__setattr__(self, "t_stop", t1)
         if not self.t_stop > self.t_start:
             raise InputError("linear motion needs t_stop > t_start")
 

@@ -43,6 +43,8 @@ class Path:
         if ts.size < 2 or np.any(np.diff(ts) <= 0):
             raise InputError("times must hold at least two strictly increasing values")
         ps = as_array(positions, "positions", (ts.size, 3))
+        if isinstance(rotations, str) or not hasattr(rotations, "__len__"):
+            raise InputError("rotations must be a sequence of 3x3 rotation matrices")
         Rs = [as_rotation(R, f"rotations[{i}]") for i, R in enumerate(rotations)]
         if len(Rs) != ts.size:
             raise InputError(f"rotations must hold {ts.size} matrices, got {len(Rs)}")

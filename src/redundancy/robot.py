@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import as_array
+from ._validate import as_array, as_index
 from .compiled import kinematics as ck
-from .exceptions import InputError, ModelError
+from .exceptions import ModelError
 from .model.dh import dh_chain
 
 
@@ -53,7 +53,43 @@ class Robot:
     description: str = ""
 
     def __post_init__(self) -> None:
+        for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
+            raw = np.asarray(getattr(self, nm))
+            if raw.dtype.kind not in "iuf":
+                raise ModelError(f"{nm} must be numeric")
+            object.__setattr__(self, nm, raw.astype(float))
+        sp = np.asarray(self.self_pairs)
+        if sp.size and (sp.dtype.kind not in "iu" or sp.ndim != 2 or sp.shape[1] != 2):
+            raise ModelError("self_pairs must be integer pairs of body indices, shape (k, 2)")
+        object.__setattr__(self, "self_pairs", sp.astype(np.int64).reshape(-1, 2))
+        if self.axes.ndim != 2 or self.axes.shape[1] != 3:
+            raise ModelError(f"axes must have shape (n, 3), got {self.axes.shape}")
         n = self.axes.shape[0]
+        for nm in ("P", "axes", "home"):
+            if not np.all(np.isfinite(getattr(self, nm))):
+                raise ModelError(f"{nm} must be finite")
+        if self.P.shape == (n + 1, 4, 4):
+            R = self.P[:, :3, :3]
+            rigid = np.allclose(R @ np.swapaxes(R, 1, 2), np.eye(3), atol=1e-6) and np.allclose(
+                self.P[:, 3], [0, 0, 0, 1]
+            )
+            if not rigid:
+                raise ModelError("placements (base, DH links, tip) must be rigid transforms")
+        if np.any(np.isnan(self.lower)) or np.any(np.isnan(self.upper)):
+            raise ModelError("joint limits lower and upper must not be NaN")
+        if np.any(np.isnan(self.velocity)) or np.any(self.velocity < 0):
+            raise ModelError("velocity limits must be >= 0 (inf for none)")
+        if self.bodies.size:
+            b = self.bodies
+            if b.ndim != 2 or b.shape[1] != 9 or not np.all(np.isfinite(b)):
+                raise ModelError("bodies must be finite rows [link, kind, p0, p1, radius]")
+            if np.any(b[:, 8] < 0) or not np.all(np.isin(b[:, 1], (0, 1, 2))):
+                raise ModelError("bodies need kind 0, 1 or 2 and a radius >= 0")
+            if not np.all(b[:, 0] == np.round(b[:, 0])):
+                raise ModelError("body link indices must be whole numbers")
+        cl = self.characteristic_length
+        if isinstance(cl, bool) or not isinstance(cl, int | float) or not np.isfinite(cl) or cl < 0:
+            raise ModelError(f"characteristic_length must be a finite length >= 0, got {cl!r}")
         if self.P.shape != (n + 1, 4, 4):
             raise ModelError(f"P must have shape ({n + 1}, 4, 4), got {self.P.shape}")
         norms = np.linalg.norm(self.axes, axis=1)
@@ -64,8 +100,8 @@ class Robot:
                 raise ModelError(f"{nm} must have shape ({n},), got {getattr(self, nm).shape}")
         if np.any(self.lower > self.upper):
             raise ModelError("a joint has lower limit > upper limit")
-        if self.bodies.ndim != 2 or self.bodies.shape[1] != 9:
-            raise ModelError(f"bodies must have shape (m, 9), got {self.bodies.shape}")
+        if self.bodies.size == 0:
+            object.__setattr__(self, "bodies", np.zeros((0, 9)))
         if self.bodies.size and (self.bodies[:, 0].max() > n or self.bodies[:, 0].min() < 0):
             raise ModelError(f"a body is attached to a link outside 0..{n}")
         m = self.bodies.shape[0]
@@ -109,17 +145,22 @@ class Robot:
         P, axes = dh_chain(a, alpha, d, offset, convention=convention, base=base, tip=tip)
         n = axes.shape[0]
 
-        def col(x, default):
-            return np.full(n, default) if x is None else np.asarray(x, dtype=float).ravel()
+        def col(x, default, name):
+            if x is None:
+                return np.full(n, default)
+            raw = np.asarray(x)
+            if raw.dtype.kind not in "iuf" or raw.size != n:
+                raise ModelError(f"{name} must be {n} numbers")
+            return raw.astype(float).ravel()
 
         return cls(
             name=name,
             P=P,
             axes=axes,
-            lower=col(lower, -np.inf),
-            upper=col(upper, np.inf),
-            velocity=col(velocity, np.inf),
-            home=col(home, 0.0),
+            lower=col(lower, -np.inf, "lower"),
+            upper=col(upper, np.inf, "upper"),
+            velocity=col(velocity, np.inf, "velocity"),
+            home=col(home, 0.0, "home"),
             **kwargs,
         )
 
@@ -171,8 +212,7 @@ class Robot:
         """Linear Jacobian (3, n) of a world ``point`` (m) fixed to ``link`` (0 = base):
         columns beyond the link are zero (eqs. 3.3.13-3.3.14)."""
         q = self._q(q)
-        if not 0 <= int(link) <= self.n:
-            raise InputError(f"link must be in 0..{self.n}, got {link}")
+        link = as_index(link, "link", 0, self.n)
         p = as_array(point, "point", (3,))
         n = self.n
         _, Z, O, _ = self._kinematics(q)
@@ -197,9 +237,17 @@ class Robot:
         """A copy with self-collision pairs (body indices) added and/or dropped."""
         from dataclasses import replace
 
-        drop = {tuple(sorted(map(int, p))) for p in drop}
+        def pair(p):
+            if len(p) != 2 or not all(
+                isinstance(i, int | np.integer) and not isinstance(i, bool) for i in p
+            ):
+                raise ModelError(f"self_pairs must be pairs of body indices, got {p!r}")
+            return tuple(sorted(int(i) for i in p))
+
+        add = [pair(p) for p in add]
+        drop = {pair(p) for p in drop}
         pairs = [tuple(p) for p in self.self_pairs.tolist() if tuple(p) not in drop]
-        pairs += [tuple(sorted(map(int, p))) for p in add]
+        pairs += add
         arr = np.array(sorted(set(pairs)), dtype=np.int64).reshape(-1, 2)
         return replace(self, self_pairs=arr)
 

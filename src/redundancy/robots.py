@@ -42,8 +42,15 @@ def panda() -> Robot:
 _ERD = "example-robot-data"
 _PANDA_URDF = "robots/panda_description/urdf/panda.urdf"
 # The ready pose of panda(), so that panda scenarios run unchanged on panda_urdf (rad).
-_PANDA_READY = (0.0, -0.785398163397448, 0.0, -2.35619449019234, 0.0, 1.5707963267949,
-                0.785398163397448)
+_PANDA_READY = (
+    0.0,
+    -0.785398163397448,
+    0.0,
+    -2.35619449019234,
+    0.0,
+    1.5707963267949,
+    0.785398163397448,
+)
 # panda()'s capsules (data/robots/panda.toml) re-expressed in the URDF link frames (m): one
 # primitive fitted to each L-shaped collision mesh is conservative enough that links 5 and 7
 # overlap at the ready pose, which would start every self-collision run in contact.
@@ -88,16 +95,26 @@ def panda_urdf() -> Robot:
     from .model.urdf import load_urdf_robot
 
     d = example_robot_data_dir()
-    bodies = [{"link": lk, "kind": kind, "p0": list(p0), "p1": list(p1), "radius": r}
-              for lk, kind, p0, p1, r in _PANDA_BODIES]
-    r = load_urdf_robot(d / _PANDA_URDF, "panda_link0", "panda_link8", package_dirs=[d],
-                        bodies=bodies, name="panda_urdf")
+    bodies = [
+        {"link": lk, "kind": kind, "p0": list(p0), "p1": list(p1), "radius": r}
+        for lk, kind, p0, p1, r in _PANDA_BODIES
+    ]
+    r = load_urdf_robot(
+        d / _PANDA_URDF,
+        "panda_link0",
+        "panda_link8",
+        package_dirs=[d],
+        bodies=bodies,
+        name="panda_urdf",
+    )
     # characteristic_length=0 recomputes it for the new home.
     return dataclasses.replace(r, home=np.array(_PANDA_READY), characteristic_length=0.0)
 
 
 def load(name: str) -> Robot:
     """A built-in robot by name, or a robot TOML file by path."""
+    if not isinstance(name, str):
+        raise ModelError(f"robot must be a name or a .toml path, got {type(name).__name__}")
     if name in BUILTIN:
         return {"rediestro": rediestro, "panda": panda, "panda_urdf": panda_urdf}[name]()
     if name.endswith(".toml"):

@@ -18,6 +18,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from ._table import Table
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
 from .exceptions import RedundancyError, ScenarioError
@@ -35,82 +36,6 @@ from .tasks.obstacles import MovingObstacle
 
 UNITS = {"m": 1.0, "mm": 1e-3}
 KIND_IDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
-
-
-class Table:
-    """A TOML table read field by field; :meth:`done` rejects keys nobody read."""
-
-    def __init__(self, data, where: str):
-        if not isinstance(data, dict):
-            raise ScenarioError(f"{where}: must be a table")
-        self.data, self.where, self.used = data, where, set()
-
-    def path(self, key: str) -> str:
-        return f"{self.where}.{key}" if self.where else key
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def raw(self, key: str, default=...):
-        self.used.add(key)
-        if key not in self.data:
-            if default is ...:
-                raise ScenarioError(f"{self.path(key)}: missing")
-            return default
-        return self.data[key]
-
-    def number(self, key: str, default=..., *, minimum=None, positive=False) -> float:
-        v = self.raw(key, default)
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise ScenarioError(f"{self.path(key)}: must be a number, got {v!r}")
-        v = float(v)
-        if not np.isfinite(v):
-            raise ScenarioError(f"{self.path(key)}: must be finite, got {v}")
-        if positive and v <= 0:
-            raise ScenarioError(f"{self.path(key)}: must be > 0, got {v:g}")
-        if minimum is not None and v < minimum:
-            raise ScenarioError(f"{self.path(key)}: must be >= {minimum:g}, got {v:g}")
-        return v
-
-    def array(self, key: str, shape, default=..., *, minimum=None) -> np.ndarray:
-        if key not in self.data and default is not ...:
-            self.used.add(key)
-            return np.asarray(default, dtype=float)  # defaults are ours, not checked
-        v = self.raw(key, default)
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise ScenarioError(f"{self.path(key)}: must be numbers, got {v!r}") from None
-        if shape is not None and a.shape != tuple(shape):
-            raise ScenarioError(f"{self.path(key)}: must have shape {tuple(shape)}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ScenarioError(f"{self.path(key)}: must be finite")
-        if minimum is not None and np.any(a < minimum):
-            raise ScenarioError(f"{self.path(key)}: must be >= {minimum:g}")
-        return a
-
-    def angles(self, key: str, shape, default=...) -> np.ndarray:
-        """``key`` in rad or ``key_deg`` in degrees."""
-        if self.has(key + "_deg"):
-            return np.radians(self.array(key + "_deg", shape))
-        return self.array(key, shape, default)
-
-    def string(self, key: str, choices=None, default=...) -> str:
-        v = self.raw(key, default)
-        if not isinstance(v, str):
-            raise ScenarioError(f"{self.path(key)}: must be a string, got {v!r}")
-        if choices is not None and v not in choices:
-            raise ScenarioError(f"{self.path(key)}: must be one of {list(choices)}, got {v!r}")
-        return v
-
-    def table(self, key: str, default=...) -> Table | None:
-        v = self.raw(key, default)
-        return None if v is None else Table(v, self.path(key))
-
-    def done(self) -> None:
-        extra = sorted(set(self.data) - self.used)
-        if extra:
-            raise ScenarioError(f"{self.path(extra[0])}: unknown key")
 
 
 @dataclass
@@ -163,6 +88,8 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
         f = t.string("urdf")
         path = FsPath(f) if FsPath(f).is_absolute() else base_dir / f
         dirs = t.raw("package_dirs", [])
+        if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
+            raise ScenarioError(f"{where}.package_dirs: must be a list of directory names")
         try:
             robot = load_urdf_robot(
                 path,
@@ -287,6 +214,10 @@ def load_scenario(path: str | FsPath) -> Scenario:
         raise ScenarioError(f"scenario path is a directory: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path.name}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{path.name}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
     return build_scenario(raw, base_dir=path.parent, source=str(path))
 
 
@@ -316,7 +247,9 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
 
     pth = top.table("path", {})
     mode = pth.string("mode", ("linear", "slerp"), "linear")
-    p0, R0 = _pose(pth.table("start", {}), s, start)
+    st = pth.table("start", {})
+    p0, R0 = _pose(st, s, start)
+    st.done()
     wps = pth.raw("waypoints", [])
     if not isinstance(wps, list):
         raise ScenarioError("path.waypoints: must be an array of tables")
@@ -346,8 +279,9 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
     base = robot.frames(robot.home)[0, :3, 3]
     for k, p in enumerate(ps):
         if np.linalg.norm(p - base) > reach:
+            field_name = "path.start" if k == 0 else f"path.waypoints[{k - 1}]"
             raise ScenarioError(
-                f"path.waypoints[{k - 1}].position: out of reach ({np.linalg.norm(p - base):.3f}"
+                f"{field_name}.position: out of reach ({np.linalg.norm(p - base):.3f}"
                 f" m from the base, the arm reaches at most {reach:.3f} m)"
             )
 
@@ -386,8 +320,12 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             weight = np.full(n, t.number("weight", minimum=0.0))
             if t.has("joints"):
                 js = t.raw("joints")
-                if not isinstance(js, list) or not all(
-                    isinstance(j, int) and 1 <= j <= n for j in js
+                if (
+                    not isinstance(js, list)
+                    or not js
+                    or not all(
+                        isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= n for j in js
+                    )
                 ):
                     raise ScenarioError(f"tasks.joint_limits.joints: must list joints 1..{n}")
                 mask = np.zeros(n, bool)
@@ -400,9 +338,10 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                 JointLimitTask(lower, upper, buf, weight, t.number("gain", 1.0, minimum=0.0))
             )
             t.done()
-        obstacles = [
-            _obstacle(o, f"obstacles[{k}]", s) for k, o in enumerate(top.raw("obstacles", []))
-        ]
+        raw_obstacles = top.raw("obstacles", [])
+        if not isinstance(raw_obstacles, list):
+            raise ScenarioError("obstacles: must be an array of tables ([[obstacles]])")
+        obstacles = [_obstacle(o, f"obstacles[{k}]", s) for k, o in enumerate(raw_obstacles)]
         if tk.has("obstacles"):
             t = tk.table("obstacles")
             where = t.where
@@ -437,7 +376,10 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         where = "damping"
         mode_d = dm.string("mode", ("fixed", "variable"), "fixed")
         if mode_d == "fixed":
-            damping = FixedDamping(dm.array("value", None, 1.0, minimum=0.0))
+            value = dm.array("value", None, 1.0, minimum=0.0)
+            if value.ndim > 1 or value.size not in (1, n):
+                raise ScenarioError(f"damping.value: must be a number or {n} numbers")
+            damping = FixedDamping(value)
         else:
             damping = VariableDamping(
                 dm.number("gain", minimum=0.0),

@@ -16,7 +16,7 @@ import numpy as np
 from ._validate import as_array, as_scalar
 from .compiled import layout as L
 from .controller import Controller
-from .exceptions import DivergenceError
+from .exceptions import DivergenceError, InputError
 
 
 @dataclass
@@ -101,12 +101,22 @@ def simulate(
             None never stops on the error.
         progress: show a progress bar (tqdm) when the run takes longer than about 1 s.
     """
+    if not isinstance(controller, Controller):
+        raise InputError(
+            f"simulate needs a controller (redundancy.Controller), got {type(controller).__name__}"
+        )
     robot = controller.robot
     n = robot.n
     q = as_array(q0, "q0", (n,)).copy()
     T = as_scalar(duration, "duration", positive=True)
     h = as_scalar(dt, "dt", positive=True)
+    if h > T:
+        raise InputError(f"dt ({h} s) must not exceed the duration ({T} s)")
     steps = int(round(T / h)) + 1
+    if steps > 10_000_000:
+        raise InputError(f"duration / dt = {steps - 1} steps: more than the 1e7 a run may take")
+    if max_position_error is not None:
+        max_position_error = as_scalar(max_position_error, "max_position_error", positive=True)
     names = _names(n)
     data = np.full((steps, len(names)), np.nan)
     o = controller.obst.shape[0]

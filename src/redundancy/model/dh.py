@@ -38,6 +38,16 @@ def trans(x: float, y: float, z: float) -> np.ndarray:
     return t
 
 
+def _transform(value, name: str) -> np.ndarray:
+    try:
+        T = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a 4x4 matrix of numbers") from None
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ModelError(f"{name} must be a finite 4x4 matrix")
+    return T
+
+
 def dh_chain(
     a,
     alpha,
@@ -59,9 +69,19 @@ def dh_chain(
         base: 4x4 placement of the DH base frame in the world (default identity).
         tip: 4x4 transform appended after the last DH frame (flange or tool).
     """
-    cols = [np.asarray(x, dtype=float).ravel() for x in (a, alpha, d)]
+
+    def column(x, name):
+        try:
+            raw = np.asarray(x)
+        except (TypeError, ValueError):
+            raise ModelError(f"DH column {name!r} must be a list of numbers") from None
+        if raw.dtype.kind not in "iuf" or raw.ndim > 1:
+            raise ModelError(f"DH column {name!r} must be a list of numbers")
+        return raw.astype(float).ravel()
+
+    cols = [column(x, nm) for x, nm in ((a, "a"), (alpha, "alpha"), (d, "d"))]
     n = cols[0].size
-    off = np.zeros(n) if offset is None else np.asarray(offset, dtype=float).ravel()
+    off = np.zeros(n) if offset is None else column(offset, "offset")
     for name, col in zip(("a", "alpha", "d", "offset"), [*cols, off], strict=True):
         if col.size != n:
             raise ModelError(f"DH column {name!r} has {col.size} entries, expected {n}")
@@ -70,8 +90,8 @@ def dh_chain(
     if n == 0:
         raise ModelError("DH table has no joints")
     a_, al, d_ = cols
-    base = np.eye(4) if base is None else np.asarray(base, dtype=float)
-    tip = np.eye(4) if tip is None else np.asarray(tip, dtype=float)
+    base = np.eye(4) if base is None else _transform(base, "base")
+    tip = np.eye(4) if tip is None else _transform(tip, "tip")
     P = np.empty((n + 1, 4, 4))
     if convention == "standard":
         P[0] = base

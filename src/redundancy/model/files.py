@@ -29,27 +29,6 @@ TOP_KEYS = {
 }
 
 
-def _angles(table: dict, key: str, where: str, n: int | None = None, default=None) -> np.ndarray:
-    if key + "_deg" in table:
-        v = np.radians(np.asarray(table[key + "_deg"], dtype=float))
-    elif key in table:
-        v = np.asarray(table[key], dtype=float)
-    elif default is not None:
-        v = np.asarray(default, dtype=float)
-    else:
-        raise ModelError(f"{where}: missing {key!r} (or {key + '_deg'!r})")
-    if n is not None and v.shape != (n,):
-        raise ModelError(f"{where}.{key}: expected {n} values, got {v.size}")
-    return v
-
-
-def _transform(value, where: str) -> np.ndarray:
-    T = np.asarray(value, dtype=float)
-    if T.shape != (4, 4):
-        raise ModelError(f"{where}: must be a 4x4 matrix")
-    return T
-
-
 def auto_self_pairs(bodies: np.ndarray, skip_links: int = 1) -> np.ndarray:
     """All body pairs whose links differ by more than ``skip_links`` (adjacent links share a
     joint and touch by construction)."""
@@ -68,74 +47,106 @@ def auto_self_pairs(bodies: np.ndarray, skip_links: int = 1) -> np.ndarray:
 
 def load_robot_file(path: str | Path):
     """Build a :class:`~redundancy.Robot` from a robot TOML file."""
+    try:
+        return _load_robot_file(Path(path))
+    except ModelError:
+        raise
+    except UnicodeDecodeError:
+        raise ModelError(f"{Path(path).name}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise ModelError(f"cannot read robot file {path}: {exc.strerror}") from None
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError) as exc:
+        # a value of the wrong type somewhere in the tables: say where we were
+        raise ModelError(
+            f"{Path(path).name}: malformed value ({type(exc).__name__}: "
+            f"{str(exc).splitlines()[0][:120]})"
+        ) from None
+
+
+def _load_robot_file(path: Path):
+    from .._table import Table
     from ..robot import Robot
 
-    path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise ModelError(f"robot file not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path.name}: not valid TOML ({exc})") from None
-    unknown = set(data) - TOP_KEYS
-    if unknown:
-        raise ModelError(f"{path.name}: unknown key {sorted(unknown)[0]!r}")
-    try:
-        dh = data["dh"]
-    except KeyError:
-        raise ModelError(f"{path.name}: missing [dh] table") from None
-    a = np.asarray(dh.get("a", []), dtype=float)
-    n = a.size
-    alpha = _angles(dh, "alpha", "dh", n)
-    d = np.asarray(dh.get("d", dh.get("b", [])), dtype=float)
-    offset = _angles(dh, "offset", "dh", n, default=np.zeros(n))
-    lim = data.get("limits", {})
-    lower = _angles(lim, "lower", "limits", n, default=np.full(n, -np.inf))
-    upper = _angles(lim, "upper", "limits", n, default=np.full(n, np.inf))
-    velocity = np.asarray(lim.get("velocity", np.full(n, np.inf)), dtype=float)
-    home = _angles(data.get("home", {}), "q", "home", n, default=np.zeros(n))
+    top = Table(data, "", ModelError)
+    dh = top.table("dh")
+    a_raw = dh.raw("a")
+    if not isinstance(a_raw, list) or not a_raw:
+        raise ModelError("dh.a: must be a non-empty list of link lengths (m)")
+    n = len(a_raw)
+    a = dh.array("a", (n,))
+    d = dh.array("d", (n,)) if dh.has("d") else dh.array("b", (n,))
+    alpha = dh.angles("alpha", (n,))
+    offset = dh.angles("offset", (n,), np.zeros(n))
+    convention = dh.string("convention", ("standard", "modified"), "standard")
+    dh.done()
+    lim = top.table("limits", {})
+    lower = lim.angles("lower", (n,), np.full(n, -np.inf))
+    upper = lim.angles("upper", (n,), np.full(n, np.inf))
+    velocity = lim.array("velocity", (n,), np.full(n, np.inf), minimum=0.0)
+    lim.done()
+    hm = top.table("home", {})
+    home = hm.angles("q", (n,), np.zeros(n))
+    hm.done()
     rows = []
-    for k, b in enumerate(data.get("bodies", [])):
-        where = f"bodies[{k}]"
-        try:
-            kind = KINDS[b["kind"]]
-            p0 = np.asarray(b.get("p0", b.get("center")), dtype=float)
-            p1 = np.asarray(b.get("p1", p0), dtype=float)
-            row = [float(b["link"]), kind, *p0, *p1, float(b["radius"])]
-        except KeyError as exc:
-            raise ModelError(f"{where}: missing or unknown {exc.args[0]!r}") from None
-        if len(row) != 9:
-            raise ModelError(f"{where}: p0 and p1 must have 3 coordinates")
-        rows.append(row)
-    bodies = np.array(rows, dtype=float).reshape(-1, 9)
-    sp = data.get("self_pairs", {"auto": True})
-    pairs = (
-        auto_self_pairs(bodies, int(sp.get("skip_links", 1)))
-        if sp.get("auto")
-        else np.zeros((0, 2), dtype=np.int64)
-    )
-    drop = {tuple(sorted(p)) for p in sp.get("exclude", [])}
-    add = [tuple(sorted(p)) for p in sp.get("include", [])]
+    bodies = top.raw("bodies", [])
+    if not isinstance(bodies, list):
+        raise ModelError("bodies: must be an array of tables ([[bodies]])")
+    for k, b in enumerate(bodies):
+        bt = Table(b, f"bodies[{k}]", ModelError)
+        link = bt.raw("link")
+        if isinstance(link, bool) or not isinstance(link, int) or not 0 <= link <= n:
+            raise ModelError(f"bodies[{k}].link: must be a link index 0..{n}, got {link!r}")
+        kind = KINDS[bt.string("kind", tuple(KINDS))]
+        if kind == 0:
+            p0 = bt.array("center", (3,)) if bt.has("center") else bt.array("p0", (3,))
+            p1 = bt.array("p1", (3,), p0)
+        else:
+            p0, p1 = bt.array("p0", (3,)), bt.array("p1", (3,))
+        radius = bt.number("radius", minimum=0.0)
+        bt.done()
+        rows.append([float(link), kind, *p0, *p1, radius])
+    body_rows = np.array(rows, dtype=float).reshape(-1, 9)
+    sp = top.table("self_pairs", {"auto": True})
+    auto = sp.raw("auto", False)
+    if not isinstance(auto, bool):
+        raise ModelError(f"self_pairs.auto: must be true or false, got {auto!r}")
+    skip = sp.raw("skip_links", 1)
+    if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
+        raise ModelError(f"self_pairs.skip_links: must be a whole number >= 0, got {skip!r}")
+
+    def pair_list(key):
+        v = sp.raw(key, [])
+        m = body_rows.shape[0]
+        ok = isinstance(v, list) and all(
+            isinstance(p, list)
+            and len(p) == 2
+            and all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < m for i in p)
+            for p in v
+        )
+        if not ok:
+            raise ModelError(f"self_pairs.{key}: must be a list of [i, j] body indices 0..{m - 1}")
+        return [tuple(sorted(p)) for p in v]
+
+    drop, add = set(pair_list("exclude")), pair_list("include")
+    sp.done()
+    pairs = auto_self_pairs(body_rows, skip) if auto else np.zeros((0, 2), dtype=np.int64)
     pairs = [tuple(p) for p in pairs.tolist() if tuple(p) not in drop] + add
     pairs = np.array(sorted(set(pairs)), dtype=np.int64).reshape(-1, 2)
-    try:
-        return Robot.from_dh(
-            a,
-            alpha,
-            d,
-            offset,
-            convention=dh.get("convention", "standard"),
-            lower=lower,
-            upper=upper,
-            velocity=velocity,
-            home=home,
-            base=_transform(data["base"], "base") if "base" in data else None,
-            tip=_transform(data["tip"], "tip") if "tip" in data else None,
-            name=data.get("name", path.stem),
-            bodies=bodies,
-            self_pairs=pairs,
-            characteristic_length=float(data.get("characteristic_length", 0.0)),
-            description=data.get("description", ""),
-        )
-    except ValueError as exc:
-        raise ModelError(f"{path.name}: {exc}") from None
+    base = top.array("base", (4, 4)) if top.has("base") else None
+    tip = top.array("tip", (4, 4)) if top.has("tip") else None
+    length = top.number("characteristic_length", 0.0, minimum=0.0)
+    name = top.string("name", None, path.stem)
+    description = top.string("description", None, "")
+    top.done()
+    return Robot.from_dh(
+        a, alpha, d, offset,
+        convention=convention, lower=lower, upper=upper, velocity=velocity, home=home,
+        base=base, tip=tip, name=name, bodies=body_rows, self_pairs=pairs,
+        characteristic_length=length, description=description,
+    )  # fmt: skip

@@ -73,11 +73,13 @@ def _parse(path: Path):
                 g.tag = "cylinder"
                 capsules.add((link.get("name"), k))
     try:
-        urdf = yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False,
-                                  load_meshes=False)
+        urdf = yourdfpy.URDF.load(
+            io.BytesIO(etree.tostring(root)), build_scene_graph=False, load_meshes=False
+        )
     except Exception as exc:  # yourdfpy raises bare KeyError/ValueError/AttributeError
-        raise ModelError(f"{path.name}: malformed URDF ({type(exc).__name__}: {_line(exc)})"
-                         ) from None
+        raise ModelError(
+            f"{path.name}: malformed URDF ({type(exc).__name__}: {_line(exc)})"
+        ) from None
     return urdf, capsules
 
 
@@ -109,8 +111,10 @@ def _chain(urdf, fname: str, base_link: str, tip_link: str) -> _Chain:
     while link != base_link:
         j = parent_joint.get(link)
         if j is None or len(path) > len(parent_joint):
-            raise ModelError(f"{fname}: tip_link {tip_link!r} is not downstream of base_link "
-                             f"{base_link!r} (they are not on one serial chain)")
+            raise ModelError(
+                f"{fname}: tip_link {tip_link!r} is not downstream of base_link "
+                f"{base_link!r} (they are not on one serial chain)"
+            )
         path.append(j)
         link = j.parent
     path.reverse()
@@ -121,8 +125,10 @@ def _chain(urdf, fname: str, base_link: str, tip_link: str) -> _Chain:
             raise ModelError(f"{fname}: joint {j.name!r} is a mimic joint (unsupported)")
     movable = [j for j in path if j.type != "fixed"]
     if not movable:
-        raise ModelError(f"{fname}: no revolute or continuous joint between base_link "
-                         f"{base_link!r} and tip_link {tip_link!r}")
+        raise ModelError(
+            f"{fname}: no revolute or continuous joint between base_link "
+            f"{base_link!r} and tip_link {tip_link!r}"
+        )
 
     P: list[np.ndarray] = []
     anchors = [base_link]
@@ -174,8 +180,10 @@ def _limits(joints: list, fname: str) -> tuple[np.ndarray, ...]:
             lower[i] = 0.0 if lim.lower is None else float(lim.lower)
             upper[i] = 0.0 if lim.upper is None else float(lim.upper)
             if not lower[i] < upper[i]:
-                raise ModelError(f"{fname}: joint {j.name!r} has lower limit {lower[i]:g} >= "
-                                 f"upper limit {upper[i]:g}")
+                raise ModelError(
+                    f"{fname}: joint {j.name!r} has lower limit {lower[i]:g} >= "
+                    f"upper limit {upper[i]:g}"
+                )
         if lim is not None and lim.velocity is not None:
             v = float(lim.velocity)
             if v < 0 or not math.isfinite(v):
@@ -190,15 +198,17 @@ def resolve_uri(uri: str, urdf_dir: Path, package_dirs: Iterable[str | Path]) ->
     ``package_dirs`` (a directory that contains ``pkg/``, or is ``pkg`` itself), ``file://``
     and absolute paths are used as they are, and other paths are relative to the URDF."""
     if uri.startswith("package://"):
-        pkg, _, rest = uri[len("package://"):].partition("/")
+        pkg, _, rest = uri[len("package://") :].partition("/")
         for d in map(Path, package_dirs):
             for cand in (d / pkg / rest, d / rest if d.name == pkg else None):
                 if cand is not None and cand.is_file():
                     return cand
-        raise ModelError(f"cannot resolve {uri!r}: no package {pkg!r} holding it in "
-                         f"package_dirs {[str(d) for d in package_dirs]}")
+        raise ModelError(
+            f"cannot resolve {uri!r}: no package {pkg!r} holding it in "
+            f"package_dirs {[str(d) for d in package_dirs]}"
+        )
     if uri.startswith("file://"):
-        uri = uri[len("file://"):]
+        uri = uri[len("file://") :]
     p = Path(uri)
     return p if p.is_absolute() else urdf_dir / p
 
@@ -337,8 +347,9 @@ def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
     mu = X.mean(axis=0)
     Y = X - mu
     _, vecs = np.linalg.eigh(Y.T @ Y)
-    best = min((_along(Y, mu, u / np.linalg.norm(u)) for u in [*vecs.T, *np.eye(3)]),
-               key=lambda b: b[0])
+    best = min(
+        (_along(Y, mu, u / np.linalg.norm(u)) for u in [*vecs.T, *np.eye(3)]), key=lambda b: b[0]
+    )
     # PCA axes of a squat or sampled shape can be off by degrees; a pattern search on the
     # direction (tilts about two perpendicular axes, halving the step) removes that.
     step = 0.2
@@ -347,8 +358,13 @@ def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
         v = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
         v /= np.linalg.norm(v)
         w = np.cross(u, v)
-        trial = min((_along(Y, mu, (u + e) / np.linalg.norm(u + e))
-                     for e in (step * v, -step * v, step * w, -step * w)), key=lambda b: b[0])
+        trial = min(
+            (
+                _along(Y, mu, (u + e) / np.linalg.norm(u + e))
+                for e in (step * v, -step * v, step * w, -step * w)
+            ),
+            key=lambda b: b[0],
+        )
         if trial[0] < best[0] * (1 - 1e-9):
             best = trial
         else:
@@ -363,8 +379,9 @@ def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
 
 
 # ----------------------------------------------------------------------------- bodies
-def _shape_rows(col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir: Path,
-                package_dirs) -> list[list[float]]:
+def _shape_rows(
+    col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir: Path, package_dirs
+) -> list[list[float]]:
     """Rows ``[link, kind, p0, p1, r]`` of one ``<collision>``; ``M`` maps the URDF link
     frame to the frame of chain link ``k``."""
     G = M @ _origin(col.origin)
@@ -383,8 +400,15 @@ def _shape_rows(col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir:
         return [[k, 0, *c, *c, positive(g.sphere.radius, "sphere radius")]]
     if g.cylinder is not None:
         h = 0.5 * positive(g.cylinder.length, "length")
-        return [[k, 1 if capsule else 2, *pt((0, 0, -h)), *pt((0, 0, h)),
-                 positive(g.cylinder.radius, "radius")]]
+        return [
+            [
+                k,
+                1 if capsule else 2,
+                *pt((0, 0, -h)),
+                *pt((0, 0, h)),
+                positive(g.cylinder.radius, "radius"),
+            ]
+        ]
     if g.box is not None:
         s = np.asarray(g.box.size, dtype=float)
         if s.shape != (3,) or not np.all(s > 0):
@@ -436,15 +460,19 @@ def _override_rows(bodies, ch: _Chain, fname: str) -> dict[str, list[list[float]
             raise ModelError(f"{where}: p0 and p1 need 3 coordinates and radius must be > 0")
         k, T = ch.groups[link]
         M = np.linalg.inv(ch.P[k]) @ T
-        rows.append([k, KINDS[kind], *(M[:3, :3] @ p0 + M[:3, 3]), *(M[:3, :3] @ p1 + M[:3, 3]),
-                     r])
+        rows.append([k, KINDS[kind], *(M[:3, :3] @ p0 + M[:3, 3]), *(M[:3, :3] @ p1 + M[:3, 3]), r])
     return out
 
 
 # ----------------------------------------------------------------------------- entry point
-def load_urdf_robot(path: str | Path, base_link: str, tip_link: str,
-                    package_dirs: Sequence[str | Path] = (), bodies=None,
-                    name: str | None = None):
+def load_urdf_robot(
+    path: str | Path,
+    base_link: str,
+    tip_link: str,
+    package_dirs: Sequence[str | Path] = (),
+    bodies=None,
+    name: str | None = None,
+):
     """Build a :class:`~redundancy.Robot` from the serial chain ``base_link`` -> ``tip_link``
     of a URDF file (metres, radians; the world frame is ``base_link``'s frame).
 
@@ -483,8 +511,9 @@ def load_urdf_robot(path: str | Path, base_link: str, tip_link: str,
         for c, col in enumerate(links[nm].collisions):
             where = f"{fname}: link {nm!r} collision {c}"
             try:
-                rows += _shape_rows(col, (nm, c) in capsules, k, M, where, path.parent,
-                                    list(package_dirs))
+                rows += _shape_rows(
+                    col, (nm, c) in capsules, k, M, where, path.parent, list(package_dirs)
+                )
             except ModelError as exc:
                 msg = str(exc)
                 raise ModelError(msg if msg.startswith(where) else f"{where}: {msg}") from None

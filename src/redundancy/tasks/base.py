@@ -7,6 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .._validate import as_array
 from ..compiled.distance import prim_distance as _prim_distance
 from ..reference import kinematics as rk
 from ..robot import Robot
@@ -43,7 +44,7 @@ class Configuration:
 
     def __post_init__(self) -> None:
         r = self.robot
-        self.q = np.asarray(self.q, dtype=float)
+        self.q = as_array(self.q, "q", (r.n,))
         self.frames = r.frames(self.q)
         self.axes = np.einsum("nij,nj->ni", self.frames[:-1, :3, :3], r.axes)
         self.origins = self.frames[:-1, :3, 3].copy()

@@ -21,6 +21,17 @@ from .base import Configuration, TaskTerms, weight_vector
 from .schedule import smoothstep
 
 
+def _limits(value, name: str) -> np.ndarray:
+    """A vector of limits (rad): numbers, +-inf allowed, no NaN."""
+    raw = np.asarray(value)
+    if raw.dtype.kind not in "iuf" or raw.ndim != 1:
+        raise InputError(f"{name} must be a vector of numbers")
+    arr = raw.astype(float)
+    if np.isnan(arr).any():
+        raise InputError(f"{name} must not be NaN")
+    return arr
+
+
 @dataclass(eq=False)
 class JointLimitTask:
     """Keep joints inside ``[lower, upper]`` (rad).
@@ -39,16 +50,17 @@ class JointLimitTask:
     gain: float = 1.0
 
     def __post_init__(self) -> None:
-        self.lower = np.asarray(self.lower, dtype=float)
-        self.upper = np.asarray(self.upper, dtype=float)
+        self.lower = _limits(self.lower, "joint-limit lower")
+        self.upper = _limits(self.upper, "joint-limit upper")
         n = self.lower.size
-        if self.lower.shape != (n,) or self.upper.shape != (n,):
+        if self.upper.shape != (n,):
             raise InputError("joint limits lower and upper must be vectors of one length")
-        if np.any(np.isnan(self.lower)) or np.any(np.isnan(self.upper)):
-            raise InputError("joint limits must not be NaN")
         if np.any(self.lower >= self.upper):
             raise InputError("joint limits need lower < upper for every joint")
-        self.buffer = as_array(np.broadcast_to(self.buffer, (n,)), "joint-limit buffer", (n,))
+        buf = as_array(self.buffer, "joint-limit buffer")
+        if buf.ndim > 1 or buf.size not in (1, n):
+            raise InputError(f"joint-limit buffer must be a scalar or have shape ({n},)")
+        self.buffer = np.broadcast_to(buf, (n,)).astype(float)
         if np.any(self.buffer <= 0):
             raise InputError("joint-limit buffer must be > 0")
         self.weight = weight_vector(self.weight, "joint-limit weight", n)
@@ -57,6 +69,8 @@ class JointLimitTask:
     def terms(self, config: Configuration, t: float) -> TaskTerms:
         """Rows e_i^T for the joints inside their buffer zone."""
         n = config.robot.n
+        if self.lower.size != n:
+            raise InputError(f"joint limits have {self.lower.size} joints, the robot {n}")
         rows, rates, weights, info = [], [], [], []
         for i in range(n):
             if self.weight[i] <= 0:

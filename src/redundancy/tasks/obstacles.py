@@ -62,6 +62,14 @@ class MovingObstacle:
         else:
             soi = None if self.soi is None else _primitive(self.soi, "obstacle soi")
             ob = Obstacle(_primitive(self.shape, "obstacle shape"), self.soi_margin, soi)
+        if not (
+            callable(getattr(self.motion, "offset", None))
+            and callable(getattr(self.motion, "velocity", None))
+        ):
+            raise InputError(
+                f"obstacle motion must be a redundancy motion (Static, Linear, Waypoints, "
+                f"Periodic), got {type(self.motion).__name__}"
+            )
         self.obstacle = ob
         self.row = ob.shape.packed()
         self.soi_row = ob.soi.packed()
@@ -94,6 +102,13 @@ class ObstacleTask:
     schedule: str = "fixed"
 
     def __post_init__(self) -> None:
+        if isinstance(self.obstacles, MovingObstacle):
+            self.obstacles = [self.obstacles]
+        if isinstance(self.obstacles, str) or not hasattr(self.obstacles, "__iter__"):
+            raise InputError("ObstacleTask.obstacles must be a list of MovingObstacle")
+        self.obstacles = [
+            ob if isinstance(ob, MovingObstacle) else MovingObstacle(ob) for ob in self.obstacles
+        ]
         self.weight = as_scalar(self.weight, "obstacle weight", minimum=0.0)
         self.gain = as_scalar(self.gain, "obstacle gain", minimum=0.0)
         if self.schedule not in SCHEDULES:

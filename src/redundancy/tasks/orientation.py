@@ -42,9 +42,13 @@ class OrientationTask:
     form: str = "sin"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.path, Path):
+            raise InputError(
+                f"OrientationTask.path must be a redundancy.Path, got {type(self.path).__name__}"
+            )
         self.weight = weight_vector(self.weight, "orientation weight", 3)
         self.gain = as_scalar(self.gain, "orientation gain", minimum=0.0)
-        if self.form not in FORMS:
+        if not isinstance(self.form, str) or self.form not in FORMS:
             raise InputError(f"orientation form must be one of {tuple(FORMS)}, got {self.form!r}")
 
     def error(self, config: Configuration, t: float) -> np.ndarray:

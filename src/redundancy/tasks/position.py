@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import as_scalar
+from ..exceptions import InputError
 from ..path import Path
 from .base import Configuration, TaskTerms, weight_vector
 
@@ -34,6 +35,10 @@ class PositionTask:
     gain: float = 0.0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.path, Path):
+            raise InputError(
+                f"PositionTask.path must be a redundancy.Path, got {type(self.path).__name__}"
+            )
         self.weight = weight_vector(self.weight, "position weight", 3)
         self.gain = as_scalar(self.gain, "position gain", minimum=0.0)
 
