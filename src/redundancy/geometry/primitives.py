@@ -191,6 +191,8 @@ def from_packed(row) -> Primitive:
 
 def pack(shapes) -> np.ndarray:
     """Packed rows, float64 (m, 8), of a sequence of primitives (for the batch kernels)."""
+    if isinstance(shapes, str | _Shape) or not hasattr(shapes, "__iter__"):
+        raise InputError(f"shapes must be a sequence of primitives, got {type(shapes).__name__}")
     rows = []
     for i, s in enumerate(shapes):
         if not isinstance(s, _Shape):
