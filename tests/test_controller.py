@@ -196,3 +196,21 @@ def test_capsule_bound_is_exact_for_capsules_and_a_bound_for_cylinders():
             assert abs(lb - d) < 1e-12
         else:
             assert lb <= d + 1e-9
+
+
+def test_speed_limits_scale_qdot_like_the_reference():
+    robot = rd.robots.panda()
+    rng = np.random.default_rng(10)
+    tasks = make_tasks(robot, ("position", "orientation", "joints"), rng, "smooth")
+    tasks[0].gain = 500.0  # a large error rate, so the limits bind
+    ctrl = rd.Controller(robot, tasks, rd.FixedDamping(1.0), speed_limits=True)
+    free = rd.Controller(robot, tasks, rd.FixedDamping(1.0))
+    q = robot.home + 0.3
+    qd = ctrl.step(q, 0.5).copy()
+    raw = free.step(q, 0.5).copy()
+    ref = rd.solve(rd.Configuration(robot, q), tasks, rd.FixedDamping(1.0), 0.5, speed_limits=True)
+    ratio = np.max(np.abs(raw) / robot.velocity)
+    assert ratio > 1.0  # the case binds
+    assert np.isclose(ctrl.value("speed_ratio"), ratio, rtol=1e-12)
+    assert np.allclose(qd, raw / ratio, atol=1e-12) and np.allclose(qd, ref, atol=1e-12)
+    assert np.max(np.abs(qd) / robot.velocity) <= 1.0 + 1e-12

@@ -86,6 +86,9 @@ class Controller:
             distance (m); above it they are the capsule lower bound (exact for spheres and
             capsules, within the end-cap difference for flat cylinders), which spares the
             exact cylinder queries of pairs far from contact. Avoidance is always exact.
+        speed_limits: scale q_dot down uniformly (direction kept) whenever a joint would
+            exceed its speed limit ``robot.velocity`` (rad/s); off by default (the book's
+            scheme has no speed limits).
     """
 
     def __init__(
@@ -96,6 +99,7 @@ class Controller:
         *,
         diagnostics: bool = True,
         exact_below: float = 0.1,
+        speed_limits: bool = False,
     ):
         if not isinstance(robot, Robot):
             raise InputError(f"robot must be a redundancy.Robot, got {type(robot).__name__}")
@@ -159,6 +163,11 @@ class Controller:
             raise InputError(f"unknown damping {type(d).__name__}")
         prm[L.P_COND] = 1.0 if diagnostics else 0.0
         prm[L.P_DEXACT] = as_scalar(exact_below, "exact_below", minimum=0.0)
+        if speed_limits:
+            if np.any(robot.velocity <= 0):
+                raise InputError("speed_limits needs velocity limits > 0 on every joint")
+            prm[L.P_VLIM] = 1.0
+            blk[L.B_VMAX] = robot.velocity
         if jl is not None:
             if jl.lower.size != n:
                 raise InputError(f"joint limits have {jl.lower.size} joints, the robot {n}")
@@ -362,4 +371,5 @@ DIAG_NAMES = {
     "n_joint": L.D_NJL,
     "n_obstacle": L.D_NOB,
     "n_self": L.D_NSE,
+    "speed_ratio": L.D_VSCALE,
 }

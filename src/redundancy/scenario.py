@@ -393,8 +393,11 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         if not isinstance(book, dict):
             raise ScenarioError("book: must be a table")
         top.done()
+        speed = top.raw("speed_limits", False)
+        if not isinstance(speed, bool):
+            raise ScenarioError(f"speed_limits: must be true or false, got {speed!r}")
         where = "tasks"
-        controller = Controller(robot, tasks, damping)
+        controller = Controller(robot, tasks, damping, speed_limits=speed)
     except ScenarioError:
         raise
     except RedundancyError as exc:

@@ -30,8 +30,11 @@ def assemble(config: Configuration, tasks, damping, t: float, length: float | No
     return A, b, terms
 
 
-def solve(config: Configuration, tasks, damping, t: float = 0.0) -> np.ndarray:
-    """Joint rates q_dot (rad/s) minimising sum_i |J_i q_dot - x_r,i|^2_W_i + |q_dot|^2_W_v."""
+def solve(
+    config: Configuration, tasks, damping, t: float = 0.0, *, speed_limits: bool = False
+) -> np.ndarray:
+    """Joint rates q_dot (rad/s) minimising sum_i |J_i q_dot - x_r,i|^2_W_i + |q_dot|^2_W_v;
+    with ``speed_limits``, scaled down uniformly so no joint exceeds ``robot.velocity``."""
     A, b, _ = assemble(config, tasks, damping, t)
     try:
         L = np.linalg.cholesky(A)
@@ -39,4 +42,9 @@ def solve(config: Configuration, tasks, damping, t: float = 0.0) -> np.ndarray:
         raise DivergenceError(
             "A is not positive definite: add damping or tasks that span all joints"
         ) from None
-    return np.linalg.solve(L.T, np.linalg.solve(L, b))
+    qd = np.linalg.solve(L.T, np.linalg.solve(L, b))
+    if speed_limits:
+        ratio = float(np.max(np.abs(qd) / config.robot.velocity))
+        if ratio > 1.0:
+            qd = qd / ratio
+    return qd

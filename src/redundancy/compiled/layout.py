@@ -35,10 +35,11 @@ P_OON = 24  # obstacle avoidance on
 P_POSON = 25  # position task on
 P_ORION = 26  # orientation task on
 P_DEXACT = 27  # distances below this (m) are reported exactly; above, as a lower bound
+P_VLIM = 28  # 1: scale q_dot down uniformly to respect the joint speed limits
 P_SCALARS = 32
 # blocks of n after the scalars
-B_WV, B_JLO, B_JHI, B_JBETA, B_JW = 0, 1, 2, 3, 4
-N_BLOCKS = 5
+B_WV, B_JLO, B_JHI, B_JBETA, B_JW, B_VMAX = 0, 1, 2, 3, 4, 5
+N_BLOCKS = 6
 
 # --- obstacle rows: real primitive, SOI primitive, velocity, enabled
 O_REAL, O_SOI, O_VEL, O_ON = 0, 8, 16, 19
@@ -65,7 +66,8 @@ D_NJL = 32
 D_NOB = 33
 D_NSE = 34
 D_PEN = 35  # 1 when the arm penetrates an obstacle or itself this step
-DIAG = 36
+D_VSCALE = 36  # max_i |q_dot_i| / v_max_i before scaling (when speed limits are on)
+DIAG = 37
 # crit rows: kind, i, j, h, weight, pa(3), pb(3); joint rows: kind, joint, -1, depth, w, q_i
 C_JL, C_OBST, C_SELF = 0, 1, 2
 CRIT = 11

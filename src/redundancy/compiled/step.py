@@ -462,6 +462,17 @@ def _step(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out):
     status = 0
     if not cholesky_solve(A, b, x):
         status = 1
+    # joint speed limits: scale the whole q_dot down, keeping its direction
+    vs = 0.0
+    if status == 0 and prm[L.P_VLIM] > 0.0:
+        for i in range(n):
+            ratio = abs(x[i]) / blk[L.B_VMAX * n + i]
+            if ratio > vs:
+                vs = ratio
+        if vs > 1.0:
+            for i in range(n):
+                x[i] /= vs
+    diag[L.D_VSCALE] = vs
     qn = 0.0
     for i in range(n):
         qd[i] = x[i] if status == 0 else np.nan
