@@ -214,3 +214,11 @@ def test_speed_limits_scale_qdot_like_the_reference():
     assert np.isclose(ctrl.value("speed_ratio"), ratio, rtol=1e-12)
     assert np.allclose(qd, raw / ratio, atol=1e-12) and np.allclose(qd, ref, atol=1e-12)
     assert np.max(np.abs(qd) / robot.velocity) <= 1.0 + 1e-12
+
+
+def test_controller_frames_are_the_steps_kinematics():
+    robot = rd.robots.rediestro()
+    ctrl = rd.Controller(robot, [])
+    q = robot.home + 0.2
+    ctrl.step(q, 0.0)
+    assert np.allclose(ctrl.frames, robot.frames(q), atol=1e-14)

@@ -298,6 +298,13 @@ class Controller:
 
     # ------------------------------------------------------------------ diagnostics
     @property
+    def frames(self) -> np.ndarray:
+        """World frames {1}..{n+1} (n+1, 4, 4) at the last step's q (m): the step's own
+        kinematics, a view into its scratch (the first block it writes)."""
+        n = self.robot.n
+        return self.ws[: 16 * (n + 1)].reshape(n + 1, 4, 4)
+
+    @property
     def position_error(self) -> np.ndarray:
         """e_P (3,) of the last step, m."""
         return self.diag[L.D_EP : L.D_EP + 3]

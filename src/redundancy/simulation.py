@@ -126,10 +126,6 @@ def simulate(
     cmax = controller.crit.shape[0]
     crit = np.full((steps, cmax, 7), np.nan)
     active: list[str] = []
-    F = np.empty((n + 1, 4, 4))
-    M = np.empty((4, 4))
-    from .compiled.kinematics import frames_into
-
     bar = None
     if progress:
         from tqdm import tqdm
@@ -153,8 +149,7 @@ def simulate(
             except DivergenceError as exc:
                 stop = str(exc)
                 break
-            frames_into(controller.P, controller.axes, q, F, M)
-            frames[k] = F
+            frames[k] = controller.frames  # computed by the step itself
             row = data[k]
             row[0] = t
             row[1 : 1 + n] = q
