@@ -18,15 +18,17 @@ from dataclasses import dataclass
 import numpy as np
 
 import redundancy as rd
+from redundancy.model.dh import rot_z
 from redundancy.reference.distance import prim_distance
+from redundancy.reference.kinematics import z_to
 
 # ---------------------------------------------------------------- the scene
-DT = 0.01                      # control period (s)
-T_PATH = 2.0                   # duration of the end-effector motion (s); then hold
-OFFSET = np.array([0.15, 0.2, -0.1])   # end-effector displacement from the home pose (m)
-YAW = np.pi / 2                # rotation of the end effector about the world z axis (rad)
+DT = 0.01  # control period (s)
+T_PATH = 2.0  # duration of the end-effector motion (s); then hold
+OFFSET = np.array([0.15, 0.2, -0.1])  # end-effector displacement from the home pose (m)
+YAW = np.pi / 2  # rotation of the end effector about the world z axis (rad)
 
-OBST_RADIUS = 0.07             # m
+OBST_RADIUS = 0.07  # m
 # Straight lines at 0.2 m/s: start centre (m) and velocity (m/s). "A" sweeps over the
 # elbow towards -y (closest at t ~ 1.5 s), "B" under the forearm towards +y (t ~ 2.1 s).
 # Placed so that the arm tracking the path with no avoidance at all would pass ~0.01 m
@@ -42,28 +44,23 @@ OBSTACLES = (
 # limit are hard floors (pink: d_min, one for all pairs, so the obstacle spheres in its
 # collision model are inflated by CLEAR_OBS - CLEAR_SELF; mink: minimum_distance_from_
 # collisions of two limits) with mink's own influence distance (collision_detection_distance).
-INFLUENCE_OBS = 0.05           # ours: SOI margin; mink: detection distance (m)
-INFLUENCE_SELF = 0.04          # ours: self-collision margin; mink: detection distance (m)
-CLEAR_OBS = 0.03               # pink/mink: minimum distance to an obstacle (m)
-CLEAR_SELF = 0.01              # pink/mink: minimum self distance (m); the home pose has a
+INFLUENCE_OBS = 0.05  # ours: SOI margin; mink: detection distance (m)
+INFLUENCE_SELF = 0.04  # ours: self-collision margin; mink: detection distance (m)
+CLEAR_OBS = 0.03  # pink/mink: minimum distance to an obstacle (m)
+CLEAR_SELF = 0.01  # pink/mink: minimum self distance (m); the home pose has a
 #                                pair at 0.016 m, so a floor of 0.04 would start violated
 
 # Weights: ours per m^2 / rad^2 against W_v = I; pink/mink costs are their square roots
 # against a Tikhonov damping of 1 (the same quadratic program without constraints).
 W_POS, W_ORI, W_V = 1e7, 10.0, 1.0
-K_POS, K_ORI = 10.0, 10.0      # ours: feedback gains (1/s); pink/mink track dead-beat
+K_POS, K_ORI = 10.0, 10.0  # ours: feedback gains (1/s); pink/mink track dead-beat
 W_OBS, K_OBS = 1e4, 1.0
 W_SELF, K_SELF = 1e4, 2.0
 JL_BUFFER, W_JL, K_JL = np.radians(10.0), 1000.0, 2.0
-POSTURE_COST = 1e-3            # pink/mink PostureTask towards home (cost / rad)
-PINK_BARRIER_GAIN = 20.0       # 1/s; with pink's default 1 (or 5) its QP turns infeasible
+POSTURE_COST = 1e-3  # pink/mink PostureTask towards home (cost / rad)
+PINK_BARRIER_GAIN = 20.0  # 1/s; with pink's default 1 (or 5) its QP turns infeasible
 #                                once a 0.2 m/s ball reaches the arm
-MINK_COLLISION_GAIN = 0.85     # mink's default (fraction of the gap per step)
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+MINK_COLLISION_GAIN = 0.85  # mink's default (fraction of the gap per step)
 
 
 @dataclass
@@ -72,7 +69,7 @@ class Scene:
 
     robot: rd.Robot
     path: rd.Path
-    starts: np.ndarray      # (o, 3) obstacle centres at t = 0 (m)
+    starts: np.ndarray  # (o, 3) obstacle centres at t = 0 (m)
     velocities: np.ndarray  # (o, 3) m/s
 
     @property
@@ -102,7 +99,7 @@ def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None) -> Scene:
     robot = rd.robots.panda() if robot is None else robot
     T0 = robot.fk(robot.home)
     p1 = T0[:3, 3] + OFFSET
-    R1 = rot_z(YAW) @ T0[:3, :3]
+    R1 = rot_z(YAW)[:3, :3] @ T0[:3, :3]
     path = rd.Path.linear(T0[:3, 3], T0[:3, :3], p1, R1, T_PATH)
     starts = np.array([o[0] for o in obstacles], dtype=float).reshape(-1, 3)
     vels = np.array([o[1] for o in obstacles], dtype=float).reshape(-1, 3)
@@ -113,8 +110,11 @@ def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None) -> Scene:
 def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller:
     r = scene.robot
     obstacles = [
-        rd.MovingObstacle(scene.obstacle_rows(0.0)[k], soi_margin=INFLUENCE_OBS,
-                          motion=rd.Linear(scene.velocities[k]))
+        rd.MovingObstacle(
+            scene.obstacle_rows(0.0)[k],
+            soi_margin=INFLUENCE_OBS,
+            motion=rd.Linear(scene.velocities[k]),
+        )
         for k in range(scene.n_obstacles)
     ]
     tasks = [
@@ -136,12 +136,7 @@ def capsule_frame(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarra
     centre = 0.5 * (p0 + p1)
     if length < 1e-12:
         return np.eye(3), centre, 0.0
-    z = d / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z]), centre, length
+    return z_to(d / length), centre, length
 
 
 def quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -197,11 +192,19 @@ def pinocchio_models(scene: Scene, obstacle_inflation: float):
     parent = 0
     for i in range(r.n):
         M = pin.SE3(r.P[i][:3, :3].copy(), r.P[i][:3, 3].copy())
-        parent = model.addJoint(parent, pin.JointModelRZ(), M, f"j{i + 1}",
-                                np.array([100.0]), np.array([r.velocity[i]]),
-                                np.array([r.lower[i]]), np.array([r.upper[i]]))
-        model.appendBodyToJoint(parent, pin.Inertia(1.0, np.zeros(3), 0.01 * np.eye(3)),
-                                pin.SE3.Identity())
+        parent = model.addJoint(
+            parent,
+            pin.JointModelRZ(),
+            M,
+            f"j{i + 1}",
+            np.array([100.0]),
+            np.array([r.velocity[i]]),
+            np.array([r.lower[i]]),
+            np.array([r.upper[i]]),
+        )
+        model.appendBodyToJoint(
+            parent, pin.Inertia(1.0, np.zeros(3), 0.01 * np.eye(3)), pin.SE3.Identity()
+        )
     tip = pin.SE3(r.P[r.n][:3, :3].copy(), r.P[r.n][:3, 3].copy())
     model.addFrame(pin.Frame("tip", parent, tip, pin.FrameType.OP_FRAME))
 
@@ -210,15 +213,22 @@ def pinocchio_models(scene: Scene, obstacle_inflation: float):
         link, p0, p1 = body_in_link(r, j)
         radius = float(r.bodies[j, 8])
         R, c, length = capsule_frame(p0, p1)
-        shape = coal.Capsule(radius, length) if int(r.bodies[j, 1]) == 1 and length > 0 \
+        shape = (
+            coal.Capsule(radius, length)
+            if int(r.bodies[j, 1]) == 1 and length > 0
             else coal.Sphere(radius)
+        )
         geom.addGeometryObject(pin.GeometryObject(f"b{j}", link, pin.SE3(R, c), shape))
     for a, b in r.self_pairs:
         geom.addCollisionPair(pin.CollisionPair(int(a), int(b)))
     obstacle_ids = []
     for k, c in enumerate(scene.centres(0.0)):
-        obj = pin.GeometryObject(f"obstacle{k}", 0, pin.SE3(np.eye(3), c.copy()),
-                                 coal.Sphere(OBST_RADIUS + obstacle_inflation))
+        obj = pin.GeometryObject(
+            f"obstacle{k}",
+            0,
+            pin.SE3(np.eye(3), c.copy()),
+            coal.Sphere(OBST_RADIUS + obstacle_inflation),
+        )
         gid = geom.addGeometryObject(obj)
         obstacle_ids.append(gid)
         for j in range(r.bodies.shape[0]):
@@ -246,29 +256,40 @@ def mjcf(scene: Scene) -> str:
         else:
             g = f'<geom name="b{j}" type="sphere" pos="{_f(p0)}" size="{rad!r}"'
         by_link[link].append(g + ' contype="0" conaffinity="0"/>')
-    lines = ['<mujoco model="panda_peer_scene">', '  <compiler angle="radian"/>',
-             f'  <option timestep="{DT!r}" gravity="0 0 0"/>', "  <worldbody>"]
+    lines = [
+        '<mujoco model="panda_peer_scene">',
+        '  <compiler angle="radian"/>',
+        f'  <option timestep="{DT!r}" gravity="0 0 0"/>',
+        "  <worldbody>",
+    ]
     lines += ["    " + g for g in by_link[0]]
     indent = "    "
     for i in range(r.n):
         T = r.P[i]
-        lines.append(f'{indent}<body name="link{i + 1}" pos="{_f(T[:3, 3])}" '
-                     f'quat="{_f(quat_wxyz(T[:3, :3]))}">')
+        lines.append(
+            f'{indent}<body name="link{i + 1}" pos="{_f(T[:3, 3])}" '
+            f'quat="{_f(quat_wxyz(T[:3, :3]))}">'
+        )
         indent += "  "
         lines.append(f'{indent}<inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
-        lines.append(f'{indent}<joint name="j{i + 1}" type="hinge" axis="0 0 1" limited="true" '
-                     f'range="{_f([r.lower[i], r.upper[i]])}"/>')
+        lines.append(
+            f'{indent}<joint name="j{i + 1}" type="hinge" axis="0 0 1" limited="true" '
+            f'range="{_f([r.lower[i], r.upper[i]])}"/>'
+        )
         lines += [indent + g for g in by_link[i + 1]]
     T = r.P[r.n]
-    lines.append(f'{indent}<site name="tip" pos="{_f(T[:3, 3])}" '
-                 f'quat="{_f(quat_wxyz(T[:3, :3]))}"/>')
+    lines.append(
+        f'{indent}<site name="tip" pos="{_f(T[:3, 3])}" quat="{_f(quat_wxyz(T[:3, :3]))}"/>'
+    )
     for _ in range(r.n):
         indent = indent[:-2]
         lines.append(f"{indent}</body>")
     for k, c in enumerate(scene.centres(0.0)):
         lines.append(f'    <body name="obstacle{k}" mocap="true" pos="{_f(c)}">')
-        lines.append(f'      <geom name="o{k}" type="sphere" size="{OBST_RADIUS!r}" '
-                     'contype="0" conaffinity="0"/>')
+        lines.append(
+            f'      <geom name="o{k}" type="sphere" size="{OBST_RADIUS!r}" '
+            'contype="0" conaffinity="0"/>'
+        )
         lines.append("    </body>")
     lines += ["  </worldbody>", "</mujoco>"]
     return "\n".join(lines)
@@ -297,14 +318,15 @@ def metrics(scene: Scene, qs: np.ndarray, qds: np.ndarray) -> dict:
         eo.append(rotation_angle(Rd @ F[-1, :3, :3].T))
         W = r.bodies_world(qs[k])
         obs = scene.obstacle_rows(t)
-        dob.append(min((prim_distance(W[j], o)[0] for o in obs for j in range(W.shape[0])),
-                       default=np.inf))
+        dob.append(
+            min((prim_distance(W[j], o)[0] for o in obs for j in range(W.shape[0])), default=np.inf)
+        )
         dse.append(min(prim_distance(W[a], W[b])[0] for a, b in r.self_pairs))
     limit_margin = np.minimum(qs - r.lower, r.upper - qs).min()
     speed = np.max(np.abs(qds) / r.velocity) if qds.size else 0.0
     return {
         "max_pos_err": float(np.max(ep)),
-        "max_pos_err_late": float(np.max(ep[int(round(0.5 / DT)) - 1:], initial=0.0)),
+        "max_pos_err_late": float(np.max(ep[int(round(0.5 / DT)) - 1 :], initial=0.0)),
         "final_pos_err": float(ep[-1]),
         "max_ori_err": float(np.max(eo)),
         "min_obst_dist": float(np.min(dob)),

@@ -20,6 +20,7 @@ import numpy as np
 
 from redundancy.compiled.distance import batch_distance, prim_distance
 from redundancy.geometry import distance, from_packed
+from redundancy.reference.kinematics import z_to
 
 KINDS = {0: "sphere", 1: "capsule", 2: "cylinder"}
 PAIR_TYPES = [(0, 0), (1, 1), (2, 2), (0, 2), (1, 2)]
@@ -34,18 +35,6 @@ def random_row(rng: np.random.Generator, kind: int) -> np.ndarray:
     return np.r_[float(kind), p0, p0 + rng.normal(size=3) * rng.uniform(0.1, 1.0), r]
 
 
-def rot_z_to(u: np.ndarray) -> np.ndarray:
-    """Rotation taking +z to the unit vector u."""
-    z = np.array([0.0, 0.0, 1.0])
-    v, c = np.cross(z, u), float(z @ u)
-    s = float(np.linalg.norm(v))
-    if s < 1e-15:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = v / s
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * K + (1.0 - c) * K @ K
-
-
 def coal_setup(coal, rows: np.ndarray):
     """coal geometries (built once) and the (R, t) of each row, as numpy arrays."""
     geoms, poses = [], []
@@ -58,7 +47,7 @@ def coal_setup(coal, rows: np.ndarray):
         e = p1 - p0
         length = float(np.linalg.norm(e))
         geoms.append(coal.Capsule(r, length) if kind == 1 else coal.Cylinder(r, length))
-        poses.append((rot_z_to(e / length), 0.5 * (p0 + p1)))
+        poses.append((z_to(e / length), 0.5 * (p0 + p1)))
     return geoms, poses
 
 

@@ -35,6 +35,7 @@ from redundancy.geometry import (
     from_packed,
     pack,
 )
+from redundancy.reference.kinematics import z_to
 
 coal = pytest.importorskip("coal")
 
@@ -153,25 +154,13 @@ def min_overlap(a, b) -> float:
     return best
 
 
-def _rot_z_to(u: np.ndarray) -> np.ndarray:
-    """Rotation taking local +z to the unit vector u (Rodrigues)."""
-    z = np.array([0.0, 0.0, 1.0])
-    v, c = np.cross(z, u), float(z @ u)
-    s = float(np.linalg.norm(v))
-    if s < 1e-15:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = v / s
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * K + (1.0 - c) * K @ K
-
-
 def to_coal(row):
     kind, r = int(row[0]), row[7]
     p0, p1, u, length = _axis(row)
     if kind == 0:
         return coal.Sphere(r), coal.Transform3s(np.eye(3), p0)
     geom = coal.Capsule(r, length) if kind == 1 else coal.Cylinder(r, length)
-    return geom, coal.Transform3s(_rot_z_to(u), 0.5 * (p0 + p1))
+    return geom, coal.Transform3s(z_to(u), 0.5 * (p0 + p1))
 
 
 def coal_distance(a, b, tight: bool = True) -> float:

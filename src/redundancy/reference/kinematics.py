@@ -11,6 +11,18 @@ def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
+def z_to(u: np.ndarray) -> np.ndarray:
+    """The rotation about z x u taking +z to the unit vector ``u`` (a primitive's local frame,
+    axis along z, as coal and MuJoCo place capsules and cylinders); a half turn about x when
+    ``u`` is -z."""
+    z = np.array([0.0, 0.0, 1.0])
+    v = np.cross(z, u)
+    s = float(np.linalg.norm(v))
+    if s < 1e-15:
+        return np.eye(3) if u[2] > 0 else np.diag([1.0, -1.0, -1.0])
+    return rotation(v / s, float(np.arctan2(s, float(z @ u))))
+
+
 def frames(P: np.ndarray, axes: np.ndarray, q: np.ndarray) -> np.ndarray:
     """World frames {1}..{n+1}: F_1 = P_0, F_{i+1} = F_i Rot(a_i, q_i) P_i."""
     n = len(axes)
