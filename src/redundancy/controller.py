@@ -30,14 +30,25 @@ from .compiled.step import (
     I_PAIRS,
     I_PATH,
     I_PRM,
+    I_QPF,
+    I_QPI,
     I_S,
     I_WS,
+    qp_sizes,
 )
 from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError, UnreachableError
 from .geometry import from_packed
+from .limits import (
+    JointAccelerationLimit,
+    JointPositionLimit,
+    JointVelocityLimit,
+    ObstacleLimit,
+    SelfCollisionLimit,
+    default_limits,
+)
 from .path import Path
 from .robot import Robot
 from .tasks import (
@@ -55,7 +66,16 @@ _STATUS = {
     1: "the system matrix A is not positive definite (no damping and a rank-deficient task)",
     2: "the joint rates are not finite",
     3: "q holds a NaN or inf",
+    5: "t is NaN or inf",
 }
+SOLVERS = ("wdls", "qp")
+_LIMIT_TYPES = (
+    JointPositionLimit,
+    JointVelocityLimit,
+    JointAccelerationLimit,
+    ObstacleLimit,
+    SelfCollisionLimit,
+)
 
 
 @dataclass(frozen=True)
@@ -86,9 +106,17 @@ class Controller:
             distance (m); above it they are the capsule lower bound (exact for spheres and
             capsules, within the end-cap difference for flat cylinders), which spares the
             exact cylinder queries of pairs far from contact. Avoidance is always exact.
-        speed_limits: scale q_dot down uniformly (direction kept) whenever a joint would
-            exceed its speed limit ``robot.velocity`` (rad/s); off by default (the book's
-            scheme has no speed limits).
+        speed_limits: (WDLS) scale q_dot down uniformly (direction kept) whenever a joint
+            would exceed its speed limit ``robot.velocity`` (rad/s); off by default (the
+            book's scheme has no speed limits).
+        solver: "wdls" (the book: q_dot = A^-1 b, eq. 3.3.7) or "qp": the same objective
+            1/2 q_dot^T A q_dot - b^T q_dot under hard ``limits``
+            (:mod:`redundancy.limits`), relaxed by the least amount and reported
+            (``value("relaxed")``) only when they cannot all hold.
+        limits: the hard limits of the "qp" solver, at most one of each kind; None takes
+            :func:`redundancy.limits.default_limits` (joint position and speed limits,
+            collision limits for the obstacles and the self pairs).
+        dt: the control period (s) the position and acceleration limits look ahead by.
     """
 
     def __init__(
@@ -100,6 +128,9 @@ class Controller:
         diagnostics: bool = True,
         exact_below: float = 0.1,
         speed_limits: bool = False,
+        solver: str = "wdls",
+        limits=None,
+        dt: float = 0.01,
     ):
         if not isinstance(robot, Robot):
             raise InputError(f"robot must be a redundancy.Robot, got {type(robot).__name__}")
@@ -174,7 +205,6 @@ class Controller:
             blk[L.B_JLO], blk[L.B_JHI] = jl.lower, jl.upper
             blk[L.B_JBETA], blk[L.B_JW] = jl.buffer, jl.weight
             prm[L.P_JK] = jl.gain
-        obstacles = ob.obstacles if ob is not None else []
         if ob is not None:
             prm[L.P_OON] = 1.0
             prm[L.P_OW], prm[L.P_OK] = ob.weight, ob.gain
@@ -183,6 +213,28 @@ class Controller:
             prm[L.P_SON] = 1.0
             prm[L.P_SMARGIN], prm[L.P_SW], prm[L.P_SK] = sc.margin, sc.weight, sc.gain
             prm[L.P_SMODE] = 1 if sc.schedule == "smooth" else 0
+        blk[L.B_JTYPE] = robot.jtype
+        if solver not in SOLVERS:
+            raise InputError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        self.solver = solver
+        prm[L.P_SOLVER] = 1.0 if solver == "qp" else 0.0
+        prm[L.P_DT] = as_scalar(dt, "dt", positive=True)
+        if solver == "wdls" and limits:
+            raise InputError("limits need solver='qp' (WDLS keeps every limit a weighted task)")
+        if solver == "qp":
+            if speed_limits:
+                raise InputError(
+                    "speed_limits is WDLS's uniform scaling; with solver='qp' "
+                    "use a JointVelocityLimit"
+                )
+            if limits is None:
+                limits = default_limits(robot, bool(ob is not None and ob.obstacles))
+            obstacles = self._pack_limits(prm, blk, limits, ob)
+            if ob is None and obstacles:
+                self.obstacle_task = ObstacleTask(obstacles, weight=0.0)
+                ob = self.obstacle_task
+        self.limits = list(limits or [])
+        obstacles = ob.obstacles if ob is not None else []
         self._prm0 = prm
         self._pairs0 = np.ascontiguousarray(robot.self_pairs, dtype=np.int64).reshape(-1, 2)
         obst = obstacle_rows(obstacles, 0.0) if obstacles else np.zeros((0, L.OBST))
@@ -201,18 +253,22 @@ class Controller:
             ("segments", segments),
             ("obst", obst),
             ("prm", getattr(self, "prm", self._prm0).copy()),
-            ("ws", np.zeros(int(L.ws_size(n, m, k)))),
-            ("out", np.zeros(L.out_size(n, m, o, k))),
+            ("ws", np.zeros(int(L.ws_size(n, m, o, k)))),
+            ("out", np.zeros(int(L.out_size(n, m, o, k)))),
+            ("qpf", np.zeros(int(qp_sizes(n, m, o, k)[0]))),
         ]
         sizes = [np.asarray(a).size for _, a in parts]
         offsets = np.concatenate([[0], np.cumsum(sizes)])
         buf = np.zeros(int(offsets[-1]))
-        idx = np.zeros(I_LEN + 2 * k, dtype=np.int64)
+        nqi = int(qp_sizes(n, m, o, k)[1])
+        idx = np.zeros(I_LEN + 2 * k + nqi, dtype=np.int64)
         idx[[I_N, I_M, I_O, I_K, I_S]] = n, m, o, k, segments.shape[0]
-        for j, slot in enumerate((I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT)):
+        slots = (I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_QPF)
+        for j, slot in enumerate(slots):
             idx[slot] = offsets[j]
         idx[I_PAIRS] = I_LEN
-        idx[I_LEN:] = self._pairs0.ravel()
+        idx[I_LEN : I_LEN + 2 * k] = self._pairs0.ravel()
+        idx[I_QPI] = I_LEN + 2 * k
         for (name, a), off, size in zip(parts, offsets[:-1], sizes, strict=True):
             view = buf[off : off + size].reshape(np.shape(a))
             view[...] = a
@@ -221,7 +277,56 @@ class Controller:
         self.pairs = self._pairs0
         self.qd = self.out[:n]
         self.diag = self.out[n : n + L.DIAG]
-        self.crit = self.out[n + L.DIAG :].reshape(-1, L.CRIT)
+        cmax = int(L.crit_capacity(n, m, o, k))
+        self.crit = self.out[n + L.DIAG : n + L.DIAG + L.CRIT * cmax].reshape(-1, L.CRIT)
+        self.lim = self.out[n + L.DIAG + L.CRIT * cmax :].reshape(-1, L.LIM)
+        self._qbuf = np.zeros(n)
+
+    def _pack_limits(self, prm, blk, limits, ob) -> list:
+        """Write the hard limits into the parameters; returns the obstacles they name."""
+        if isinstance(limits, str) or not hasattr(limits, "__iter__"):
+            raise InputError(f"limits must be a list of limits, got {type(limits).__name__}")
+        robot = self.robot
+        seen: set[type] = set()
+        obstacles: list = []
+        prm[L.P_RHO] = 1e4
+        prm[L.P_QPITER] = 200
+        for lim in limits:
+            if not isinstance(lim, _LIMIT_TYPES):
+                raise InputError(f"unknown limit {type(lim).__name__}")
+            if type(lim) in seen:
+                raise InputError(f"at most one {type(lim).__name__} per controller")
+            seen.add(type(lim))
+            if isinstance(lim, JointPositionLimit):
+                lo, hi, mg = lim.resolve(robot)
+                prm[L.P_LQON] = 1.0
+                prm[L.P_LQFORM] = 1.0 if lim.form == "damper" else 0.0
+                prm[L.P_LQGAIN], prm[L.P_LQZONE] = lim.gain, lim.zone
+                blk[L.B_LQLO], blk[L.B_LQHI], blk[L.B_LQMARGIN] = lo, hi, mg
+            elif isinstance(lim, JointVelocityLimit):
+                prm[L.P_LVON] = 1.0
+                blk[L.B_VMAX] = lim.resolve(robot)
+            elif isinstance(lim, JointAccelerationLimit):
+                prm[L.P_LAON] = 1.0
+                blk[L.B_AMAX] = lim.resolve(robot)
+            elif isinstance(lim, ObstacleLimit):
+                lim.check_period(prm[L.P_DT])
+                prm[L.P_LOON] = 1.0
+                prm[L.P_LODS], prm[L.P_LODI], prm[L.P_LOXI] = lim.safety, lim.influence, lim.speed
+                if lim.obstacles is not None:
+                    if ob is not None and list(lim.obstacles) != list(ob.obstacles):
+                        raise InputError(
+                            "ObstacleLimit.obstacles: the controller has one set of obstacles, "
+                            "its ObstacleTask's; leave obstacles=None"
+                        )
+                    obstacles = list(lim.obstacles)
+            elif isinstance(lim, SelfCollisionLimit):
+                lim.check_period(prm[L.P_DT])
+                if robot.self_pairs.shape[0] == 0:
+                    raise InputError("SelfCollisionLimit: the robot has no self pairs")
+                prm[L.P_LSON] = 1.0
+                prm[L.P_LSDS], prm[L.P_LSDI], prm[L.P_LSXI] = lim.safety, lim.influence, lim.speed
+        return obstacles
 
     # ------------------------------------------------------------------ stepping
     def step(self, q, t: float = 0.0) -> np.ndarray:
@@ -230,8 +335,16 @@ class Controller:
         The result is a view into the controller's buffer, overwritten by the next step.
         Raises :class:`DivergenceError` when the rates cannot be computed.
         """
-        if q.__class__ is not np.ndarray or q.dtype is not _F64 or q.ndim != 1:
-            q = as_array(q, "q", (self.robot.n,))
+        if (
+            q.__class__ is not np.ndarray
+            or q.dtype is not _F64
+            or q.ndim != 1
+            or not q.flags.c_contiguous
+            or not q.flags.writeable
+        ):  # one compiled version: copy anything else into a buffer of the kernel's type
+            qa = as_array(q, "q", (self.robot.n,))
+            np.copyto(self._qbuf, qa)
+            q = self._qbuf
         if t.__class__ is not float:
             t = as_scalar(t, "t")
         status = _step_kernel(self._buf, self._idx, q, t)
@@ -240,6 +353,41 @@ class Controller:
         if status:
             raise DivergenceError(f"step at t={t:.4f} s: {_STATUS.get(status, status)}")
         return self.qd
+
+    def reset(self) -> None:
+        """Forget the last command: the acceleration limit's reference q_dot_prev becomes 0
+        (as at start, the arm at rest)."""
+        self.qd[:] = 0.0
+
+    @property
+    def dt(self) -> float:
+        """The control period (s) the position and acceleration limits look ahead by."""
+        return float(self.prm[L.P_DT])
+
+    @dt.setter
+    def dt(self, value: float) -> None:
+        v = as_scalar(value, "dt", positive=True)
+        for lim in self.limits:
+            if isinstance(lim, ObstacleLimit | SelfCollisionLimit):
+                lim.check_period(v)
+        self.prm[L.P_DT] = v
+
+    def limit_rows(self) -> list[LimitRow]:
+        """The hard limits of the last QP step: one row per joint, then one per collision
+        damper built (pairs closer than their influence distance)."""
+        if self.solver != "qp":
+            return []
+        kinds = {L.C_JL: "joint", L.C_OBST: "obstacle", L.C_SELF: "self"}
+        n = self.robot.n
+        rows = self.lim[: n + int(self.diag[L.D_NROWS])]
+        return [
+            LimitRow(kinds[int(r[0])], int(r[1]), int(r[2]), *(float(x) for x in r[3:8]))
+            for r in rows
+        ]
+
+    def relaxed(self) -> list[LimitRow]:
+        """The hard limits the last step had to relax (empty when every limit held)."""
+        return [r for r in self.limit_rows() if r.relaxation > 0.0]
 
     def set_path(self, path: Path) -> None:
         """Replace the desired pose trajectory (the tasks keep their weights)."""
@@ -316,7 +464,10 @@ class Controller:
 
     def value(self, name: str) -> float:
         """A scalar diagnostic of the last step: 'ep_norm', 'eo_norm', 'cond', 'cond_scaled',
-        'wv', 'dmin_obstacle', 'dmin_self', 'n_active', 'qd_norm', 'sigma_min', 'penetration'."""
+        'wv', 'dmin_obstacle', 'dmin_self', 'n_active', 'qd_norm', 'sigma_min', 'penetration',
+        and for solver "qp": 'relaxed' (largest relaxation of a hard limit, m/s or rad/s),
+        'n_limits' (active hard limits), 'n_limit_rows', 'qp_status' (0 every limit held,
+        1 relaxed, 2 iteration cap)."""
         if name not in DIAG_NAMES:
             raise InputError(f"unknown diagnostic {name!r}; choose from {sorted(DIAG_NAMES)}")
         return float(self.diag[DIAG_NAMES[name]])
@@ -338,6 +489,23 @@ class Controller:
                 )
             )
         return out
+
+
+@dataclass(frozen=True)
+class LimitRow:
+    """One hard limit of a QP step: ``kind`` ('joint', 'obstacle', 'self'), indices ``i``,
+    ``j`` (joint, -1; body, obstacle; body, body), ``value`` (q_i in rad, or the distance d
+    in m), the bounds ``lower``, ``upper`` it put on q_dot_i (rad/s) or on d_dot (m/s), the
+    ``relaxation`` it needed (same unit; 0 when it held) and its multiplier (0 inactive)."""
+
+    kind: str
+    i: int
+    j: int
+    value: float
+    lower: float
+    upper: float
+    relaxation: float
+    multiplier: float
 
 
 def reach(robot: Robot) -> float:
@@ -379,4 +547,8 @@ DIAG_NAMES = {
     "n_obstacle": L.D_NOB,
     "n_self": L.D_NSE,
     "speed_ratio": L.D_VSCALE,
+    "relaxed": L.D_RELAX,
+    "n_limits": L.D_NLIM,
+    "n_limit_rows": L.D_NROWS,
+    "qp_status": L.D_QP,
 }

@@ -37,6 +37,8 @@ class Robot:
             Jacobian commensurable (used by the variable damping and ``cond_scaled``).
         joint_names: names of the joints.
         description: where the numbers come from.
+        joint_types: per joint "revolute" (q in rad) or "prismatic" (q in m, translating
+            along its axis); empty means all revolute.
     """
 
     name: str
@@ -51,6 +53,7 @@ class Robot:
     characteristic_length: float = 0.0
     joint_names: tuple[str, ...] = ()
     description: str = ""
+    joint_types: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
@@ -65,6 +68,15 @@ class Robot:
         if self.axes.ndim != 2 or self.axes.shape[1] != 3:
             raise ModelError(f"axes must have shape (n, 3), got {self.axes.shape}")
         n = self.axes.shape[0]
+        jt = tuple(self.joint_types) or ("revolute",) * n
+        if len(jt) != n or any(x not in ("revolute", "prismatic") for x in jt):
+            raise ModelError(
+                f"joint_types must list 'revolute' or 'prismatic' for each of the {n} joints"
+            )
+        object.__setattr__(self, "joint_types", jt)
+        object.__setattr__(
+            self, "jtype", np.array([1.0 if x == "prismatic" else 0.0 for x in jt])
+        )
         for nm in ("P", "axes", "home"):
             if not np.all(np.isfinite(getattr(self, nm))):
                 raise ModelError(f"{nm} must be finite")
@@ -188,7 +200,7 @@ class Robot:
         about its z axis (for DH arms); the last is the end-effector frame.
         """
         F = np.empty((self.n + 1, 4, 4))
-        ck.frames_into(self.P, self.axes, self._q(q), F, np.empty((4, 4)))
+        ck.frames_into(self.P, self.axes, self.jtype, self._q(q), F, np.empty((4, 4)))
         return F
 
     def fk(self, q) -> np.ndarray:
@@ -199,7 +211,7 @@ class Robot:
         """(frames, world axes Z, origins O, end-effector Jacobian J) at a checked ``q``."""
         n = self.n
         F, Z, O, J = np.empty((n + 1, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n))
-        ck.kinematics_into(self.P, self.axes, q, F, np.empty((4, 4)), Z, O, J)
+        ck.kinematics_into(self.P, self.axes, self.jtype, q, F, np.empty((4, 4)), Z, O, J)
         return F, Z, O, J
 
     def jacobian(self, q) -> np.ndarray:
@@ -217,7 +229,7 @@ class Robot:
         n = self.n
         _, Z, O, _ = self._kinematics(q)
         Jp = np.empty((3, n))
-        ck.point_jacobian_into(Z, O, int(link), p, Jp)
+        ck.point_jacobian_into(Z, O, self.jtype, int(link), p, Jp)
         return Jp
 
     def bodies_world(self, q) -> np.ndarray:

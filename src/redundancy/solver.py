@@ -48,3 +48,79 @@ def solve(
         if ratio > 1.0:
             qd = qd / ratio
     return qd
+
+
+def solve_limited(
+    config: Configuration,
+    tasks,
+    damping,
+    t: float,
+    limits,
+    *,
+    dt: float = 0.01,
+    qd_prev=None,
+    obst=None,
+    rho: float = 1e4,
+):
+    """Plain-numpy reference of the QP mode (``Controller(..., solver="qp")``): the WDLS
+    objective 1/2 q_dot^T A q_dot - b^T q_dot under the hard ``limits``, solved with daqp
+    through qpsolvers (test oracles, not dependencies of the library). ``obst`` holds the
+    packed obstacle rows (o, 20) the obstacle limit sees. Returns (q_dot, relaxation):
+    the relaxation of each joint interval and of each damper row (0 where the limit held).
+    """
+    import qpsolvers
+
+    from .limits import (
+        JointAccelerationLimit,
+        JointPositionLimit,
+        JointVelocityLimit,
+        ObstacleLimit,
+        SelfCollisionLimit,
+        joint_interval,
+    )
+    from .limits.collision import obstacle_rows, self_rows
+
+    robot = config.robot
+    n = robot.n
+    A, b, _ = assemble(config, tasks, damping, t)
+    qd_prev = np.zeros(n) if qd_prev is None else np.asarray(qd_prev, float)
+    by = {type(lim): lim for lim in limits}
+    pos = by.get(JointPositionLimit)
+    acc = by.get(JointAccelerationLimit)
+    posargs = None
+    if pos is not None:
+        posargs = (*pos.resolve(robot), pos.form, pos.gain, pos.zone)
+    vel = by[JointVelocityLimit].resolve(robot) if JointVelocityLimit in by else None
+    acc = acc.resolve(robot) if acc is not None else None
+    lo, hi, jrel = joint_interval(config.q, qd_prev, dt, posargs, vel, acc)
+    C = np.zeros((0, n))
+    c_lo = np.zeros(0)
+    if ObstacleLimit in by and obst is not None and len(obst):
+        Co, lo_o, _ = obstacle_rows(config, obst, by[ObstacleLimit])
+        C, c_lo = np.vstack([C, Co]), np.concatenate([c_lo, lo_o])
+    if SelfCollisionLimit in by:
+        Cs, lo_s, _ = self_rows(config, by[SelfCollisionLimit])
+        C, c_lo = np.vstack([C, Cs]), np.concatenate([c_lo, lo_s])
+    r = C.shape[0]
+    kw = dict(solver="daqp", lb=lo, ub=hi)
+    x = None
+    if r:
+        x = qpsolvers.solve_qp(A, -b, -C, -c_lo, **kw)
+    else:
+        x = qpsolvers.solve_qp(A, -b, **kw)
+    if x is not None:
+        return x, np.concatenate([jrel, np.zeros(r)])
+    # infeasible: one slack per row, cost rho max(A_ii, 1) / 2 s^2
+    w = rho * max(float(np.max(np.diag(A))), 1.0)
+    H = np.block([[A, np.zeros((n, r))], [np.zeros((r, n)), w * np.eye(r)]])
+    G = -np.hstack([C, np.eye(r)])
+    y = qpsolvers.solve_qp(
+        H,
+        np.concatenate([-b, np.zeros(r)]),
+        G,
+        -c_lo,
+        lb=np.concatenate([lo, np.zeros(r)]),
+        ub=np.concatenate([hi, np.full(r, np.inf)]),
+        solver="daqp",
+    )
+    return y[:n], np.concatenate([jrel, np.maximum(y[n:], 0.0)])

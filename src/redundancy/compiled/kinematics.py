@@ -12,7 +12,10 @@ axis of joint i); link i moves with joint i and frame {i+1} is fixed to it. So
 
     F_1 = P_0,   F_{i+1} = F_i Rot(axes_i, q_i) P_i,   i = 1..n
 
-and ``F[k]`` (k = 0..n) is the frame carried by link k (link 0 = base).
+and ``F[k]`` (k = 0..n) is the frame carried by link k (link 0 = base). A prismatic joint
+(``jtype[i] == 1``) translates along its axis instead: F_{i+1} = F_i Trans(axes_i q_i) P_i,
+with q_i in metres; its Jacobian column is [z_i; 0] instead of [z_i x (p - p_i); z_i].
+``jtype`` is a float64 array (0 revolute, 1 prismatic) so that it packs with the parameters.
 
 All kernels write into caller-provided arrays and allocate nothing.
 """
@@ -47,16 +50,24 @@ def _rotate_about(Ri, a, q, Ro):
 
 
 @nb.njit(cache=True, fastmath=False)
-def frames_into(P, axes, q, F, M):
+def frames_into(P, axes, jtype, q, F, M):
     """Fill ``F`` (n+1, 4, 4) with the world frames {1}..{n+1}; ``M`` is a 4x4 scratch."""
     n = axes.shape[0]
     F[0, :, :] = P[0]
     for i in range(n):
         Fi = F[i]
-        _rotate_about(Fi, axes[i], q[i], M)  # M[:3,:3] = R_i Rot(a_i, q_i)
-        M[0, 3] = Fi[0, 3]
-        M[1, 3] = Fi[1, 3]
-        M[2, 3] = Fi[2, 3]
+        if jtype[i] == 1.0:  # prismatic: M = F_i Trans(a_i q_i)
+            a = axes[i]
+            for r in range(3):
+                M[r, 0] = Fi[r, 0]
+                M[r, 1] = Fi[r, 1]
+                M[r, 2] = Fi[r, 2]
+                M[r, 3] = Fi[r, 3] + q[i] * (Fi[r, 0] * a[0] + Fi[r, 1] * a[1] + Fi[r, 2] * a[2])
+        else:
+            _rotate_about(Fi, axes[i], q[i], M)  # M[:3,:3] = R_i Rot(a_i, q_i)
+            M[0, 3] = Fi[0, 3]
+            M[1, 3] = Fi[1, 3]
+            M[2, 3] = Fi[2, 3]
         Pn = P[i + 1]
         Fo = F[i + 1]
         for r in range(3):
@@ -83,15 +94,19 @@ def axes_origins_into(F, axes, Z, O):
 
 
 @nb.njit(cache=True, fastmath=False)
-def point_jacobian_into(Z, O, link, p, J):
+def point_jacobian_into(Z, O, jtype, link, p, J):
     """Linear Jacobian (3, n) of a point ``p`` (world, m) rigidly attached to ``link``.
 
-    Column k < link is z_k x (p - p_k) (eq. 3.3.14); columns k >= link are zero,
-    since joints past the link do not move it (link 0 is the base).
+    Column k < link is z_k x (p - p_k) (eq. 3.3.14), or z_k for a prismatic joint; columns
+    k >= link are zero, since joints past the link do not move it (link 0 is the base).
     """
     n = Z.shape[0]
     for k in range(n):
-        if k < link:
+        if k < link and jtype[k] == 1.0:
+            J[0, k] = Z[k, 0]
+            J[1, k] = Z[k, 1]
+            J[2, k] = Z[k, 2]
+        elif k < link:
             dx = p[0] - O[k, 0]
             dy = p[1] - O[k, 1]
             dz = p[2] - O[k, 2]
@@ -105,10 +120,35 @@ def point_jacobian_into(Z, O, link, p, J):
 
 
 @nb.njit(cache=True, fastmath=False)
-def ee_jacobian_into(Z, O, pe, J):
+def point_row_into(Z, O, jtype, link, p, u, sign, r):
+    """r += sign * (-u^T J(p)) for a point p (m) fixed to ``link``: the row of one critical
+    point (eqs. 3.3.14-3.3.15) without forming J(p)."""
+    for k in range(link):
+        if jtype[k] == 1.0:
+            jx, jy, jz = Z[k, 0], Z[k, 1], Z[k, 2]
+        else:
+            dx = p[0] - O[k, 0]
+            dy = p[1] - O[k, 1]
+            dz = p[2] - O[k, 2]
+            jx = Z[k, 1] * dz - Z[k, 2] * dy
+            jy = Z[k, 2] * dx - Z[k, 0] * dz
+            jz = Z[k, 0] * dy - Z[k, 1] * dx
+        r[k] -= sign * (u[0] * jx + u[1] * jy + u[2] * jz)
+
+
+@nb.njit(cache=True, fastmath=False)
+def ee_jacobian_into(Z, O, jtype, pe, J):
     """Geometric Jacobian (6, n) of the end effector at ``pe``: [J_P; J_O] (eqs. 3.3.3, 3.3.5)."""
     n = Z.shape[0]
     for k in range(n):
+        if jtype[k] == 1.0:
+            J[0, k] = Z[k, 0]
+            J[1, k] = Z[k, 1]
+            J[2, k] = Z[k, 2]
+            J[3, k] = 0.0
+            J[4, k] = 0.0
+            J[5, k] = 0.0
+            continue
         dx = pe[0] - O[k, 0]
         dy = pe[1] - O[k, 1]
         dz = pe[2] - O[k, 2]
@@ -121,9 +161,10 @@ def ee_jacobian_into(Z, O, pe, J):
 
 
 @nb.njit(cache=True, fastmath=False)
-def kinematics_into(P, axes, q, F, M, Z, O, J):
-    """Frames, world axes/origins and end-effector Jacobian in one call."""
-    frames_into(P, axes, q, F, M)
+def kinematics_into(P, axes, jtype, q, F, M, Z, O, J):
+    """Frames, world axes/origins and end-effector Jacobian in one call (the step's first
+    stage)."""
+    frames_into(P, axes, jtype, q, F, M)
     axes_origins_into(F, axes, Z, O)
     n = axes.shape[0]
-    ee_jacobian_into(Z, O, F[n, :3, 3], J)
+    ee_jacobian_into(Z, O, jtype, F[n, :3, 3], J)

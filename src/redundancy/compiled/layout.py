@@ -35,11 +35,31 @@ P_OON = 24  # obstacle avoidance on
 P_POSON = 25  # position task on
 P_ORION = 26  # orientation task on
 P_DEXACT = 27  # distances below this (m) are reported exactly; above, as a lower bound
-P_VLIM = 28  # 1: scale q_dot down uniformly to respect the joint speed limits
-P_SCALARS = 32
+P_VLIM = 28  # 1: scale q_dot down uniformly to respect the joint speed limits (WDLS only)
+# --- hard limits (solver "qp", :mod:`redundancy.limits`)
+P_SOLVER = 29  # 0: WDLS (the book, eq. 3.3.7), 1: QP with the hard limits below
+P_DT = 30  # control period (s) the position and acceleration limits look ahead by
+P_LQON = 31  # joint position limit on
+P_LQFORM = 32  # 0: q + dt q_dot within the limits (times a gain), 1: velocity damper
+P_LQGAIN = 33  # step form: fraction (0, 1] of the distance to the limit per step; damper: xi 1/s
+P_LQZONE = 34  # damper form: influence zone (rad or m) inside the limits
+P_LVON = 35  # joint speed limit on
+P_LAON = 36  # joint acceleration limit on
+P_LOON = 37  # obstacle collision limit on
+P_LODS = 38  # obstacle limit: safety distance d_s (m)
+P_LODI = 39  # obstacle limit: influence distance d_i (m)
+P_LOXI = 40  # obstacle limit: damper speed xi (m/s)
+P_LSON = 41  # self-collision limit on
+P_LSDS = 42
+P_LSDI = 43
+P_LSXI = 44
+P_RHO = 45  # slack weight, relative to the largest diagonal entry of A
+P_QPITER = 46  # QP iteration cap
+P_SCALARS = 48
 # blocks of n after the scalars
 B_WV, B_JLO, B_JHI, B_JBETA, B_JW, B_VMAX = 0, 1, 2, 3, 4, 5
-N_BLOCKS = 6
+B_LQLO, B_LQHI, B_LQMARGIN, B_AMAX, B_JTYPE = 6, 7, 8, 9, 10
+N_BLOCKS = 11
 
 # --- obstacle rows: real primitive, SOI primitive, velocity, enabled
 O_REAL, O_SOI, O_VEL, O_ON = 0, 8, 16, 19
@@ -67,10 +87,18 @@ D_NOB = 33
 D_NSE = 34
 D_PEN = 35  # 1 when the arm penetrates an obstacle or itself this step
 D_VSCALE = 36  # max_i |q_dot_i| / v_max_i before scaling (when speed limits are on)
-DIAG = 37
+D_RELAX = 37  # QP: largest relaxation of a hard limit (m/s for collision rows, rad/s joints)
+D_NLIM = 38  # QP: hard limits active at the solution
+D_NROWS = 39  # QP: collision-limit rows built this step
+D_QP = 40  # QP: 0 solved with every limit, 1 relaxed, 2 iteration cap (last iterate)
+D_QPIT = 41  # QP: iterations
+DIAG = 42
 # crit rows: kind, i, j, h, weight, pa(3), pb(3); joint rows: kind, joint, -1, depth, w, q_i
 C_JL, C_OBST, C_SELF = 0, 1, 2
 CRIT = 11
+# lim rows (QP): kind (C_JL / C_OBST / C_SELF), i, j, value (q_i rad or d m), lower, upper
+# bound of the row (rad/s; m/s for d_dot), relaxation (same unit), multiplier
+LIM = 8
 
 
 @nb.njit(cache=True)
@@ -80,17 +108,34 @@ def crit_capacity(n, m, o, k):
 
 
 @nb.njit(cache=True)
-def ws_size(n, m, k):
-    """Scratch floats a step needs for n joints, m bodies and k self pairs (the views that
-    :func:`redundancy.compiled.step._step` cuts from it, in order, plus 8 spare)."""
+def row_capacity(m, o, k):
+    """Most collision-limit rows one step can build: body-obstacle pairs and self pairs."""
+    return m * o + k
+
+
+# cached exact distances: valid flag, d, pa(3), pb(3), n(3)
+DREC = 11
+
+
+@nb.njit(cache=True)
+def ws_size(n, m, o, k):
+    """Scratch floats a step needs for n joints, m bodies, o obstacles and k self pairs (the
+    views that :func:`redundancy.compiled.step.views` cuts from it, in order, plus 8 spare)."""
     frames = 16 * (n + 1) + 16  # F, M
     jac = 6 * n + 3 * n + 3 * n  # J, Z, O
     solve = n * n + 3 * n  # A, b, r, x
     eig = 36 + 6 + 18  # S, ev, etmp
     rates = 10 + 24 + 6 * n  # dres, vd/wd/xr/eo, spare rows
-    return frames + jac + solve + eig + rates + 8 * m + k + 8
+    dist = DREC * (m * o + k)  # exact distances shared by the tasks and the limits
+    r = row_capacity(m, o, k)
+    nv = n + r  # the relaxed QP: q_dot and one slack per collision row
+    qp = 2 * n + n + r * n + 2 * r  # box lo/hi, g, C, row lo/hi
+    qp += nv * nv + 3 * nv + r * nv + 2 * r  # the relaxed QP: H, g, lbx, ubx, C, lo, up
+    qp += (n + r) + (nv + r) + nv  # multipliers of both QPs, x of the relaxed one
+    return frames + jac + solve + eig + rates + 8 * m + k + dist + qp + 8
 
 
-def out_size(n: int, m: int, o: int, k: int) -> int:
-    """Length of the ``out`` array."""
-    return n + DIAG + CRIT * crit_capacity(n, m, o, k)
+@nb.njit(cache=True)
+def out_size(n, m, o, k):
+    """Length of the ``out`` array: q_dot, diagnostics, active tasks, limit rows."""
+    return n + DIAG + CRIT * crit_capacity(n, m, o, k) + LIM * (n + row_capacity(m, o, k))
