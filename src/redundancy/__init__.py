@@ -9,8 +9,8 @@ joint-limit, obstacle and self-collision avoidance, in SI units (m, rad, s).
     robot.fk(robot.home)          # 4x4 end-effector pose
 """
 
-from . import geometry, robots
-from .controller import Controller
+from . import geometry, limits, robots
+from .controller import Controller, LimitRow
 from .damping import FixedDamping, VariableDamping
 from .exceptions import (
     DivergenceError,
@@ -20,12 +20,19 @@ from .exceptions import (
     ScenarioError,
     UnreachableError,
 )
+from .limits import (
+    JointAccelerationLimit,
+    JointPositionLimit,
+    JointVelocityLimit,
+    ObstacleLimit,
+    SelfCollisionLimit,
+)
 from .motion import Linear, Periodic, Static, Waypoints
 from .path import Path
 from .robot import Robot
-from .scenario import load_scenario
+from .scenario import build_scenario, load_scenario
 from .simulation import SimResult, simulate
-from .solver import solve
+from .solver import solve, solve_limited
 from .tasks import (
     Configuration,
     JointLimitTask,
@@ -44,10 +51,15 @@ __all__ = [
     "DivergenceError",
     "FixedDamping",
     "InputError",
+    "JointAccelerationLimit",
     "JointLimitTask",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "LimitRow",
     "Linear",
     "ModelError",
     "MovingObstacle",
+    "ObstacleLimit",
     "ObstacleTask",
     "OrientationTask",
     "Path",
@@ -56,15 +68,19 @@ __all__ = [
     "RedundancyError",
     "Robot",
     "ScenarioError",
+    "SelfCollisionLimit",
     "SelfCollisionTask",
     "SimResult",
     "Static",
     "UnreachableError",
     "VariableDamping",
     "Waypoints",
+    "build_scenario",
     "geometry",
+    "limits",
     "load_scenario",
     "robots",
     "simulate",
     "solve",
+    "solve_limited",
 ]

@@ -25,6 +25,7 @@ from .exceptions import RedundancyError, ScenarioError
 from .motion import Linear, Periodic, Static, Waypoints
 from .path import Path
 from .robot import Robot
+from .scenario_limits import read_solver
 from .tasks import (
     JointLimitTask,
     ObstacleTask,
@@ -389,6 +390,8 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                 dm.string("bound", ("svd", "gerschgorin"), "svd"),
             )
         dm.done()
+        where = "limits"
+        solver, limits = read_solver(top, n, s)
         book = top.raw("book", {})
         if not isinstance(book, dict):
             raise ScenarioError("book: must be a table")
@@ -397,7 +400,10 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         if not isinstance(speed, bool):
             raise ScenarioError(f"speed_limits: must be true or false, got {speed!r}")
         where = "tasks"
-        controller = Controller(robot, tasks, damping, speed_limits=speed)
+        where = "limits" if solver == "qp" else "tasks"
+        controller = Controller(
+            robot, tasks, damping, speed_limits=speed, solver=solver, limits=limits, dt=dt
+        )
     except ScenarioError:
         raise
     except RedundancyError as exc:

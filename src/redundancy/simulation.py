@@ -112,6 +112,7 @@ def simulate(
     h = as_scalar(dt, "dt", positive=True)
     if h > T:
         raise InputError(f"dt ({h} s) must not exceed the duration ({T} s)")
+    controller.dt = h  # the hard limits look one control period ahead
     steps = int(round(T / h)) + 1
     if steps > 10_000_000:
         raise InputError(f"duration / dt = {steps - 1} steps: more than the 1e7 a run may take")

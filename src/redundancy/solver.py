@@ -70,6 +70,40 @@ def solve_limited(
     """
     import qpsolvers
 
+    A, b, lo, hi, C, c_lo, jrel = limited_problem(
+        config, tasks, damping, t, limits, dt=dt, qd_prev=qd_prev, obst=obst
+    )
+    n = config.robot.n
+    r = C.shape[0]
+    kw = dict(solver="daqp", lb=lo, ub=hi, primal_tol=1e-12, dual_tol=1e-12)
+    x = None
+    if r:
+        x = qpsolvers.solve_qp(A, -b, -C, -c_lo, **kw)
+    else:
+        x = qpsolvers.solve_qp(A, -b, **kw)
+    if x is not None:
+        return x, np.concatenate([jrel, np.zeros(r)])
+    # infeasible: one slack per row, cost rho max(A_ii, 1) / 2 s^2
+    w = rho * max(float(np.max(np.diag(A))), 1.0)
+    H = np.block([[A, np.zeros((n, r))], [np.zeros((r, n)), w * np.eye(r)]])
+    G = -np.hstack([C, np.eye(r)])
+    y = qpsolvers.solve_qp(
+        H,
+        np.concatenate([-b, np.zeros(r)]),
+        G,
+        -c_lo,
+        lb=np.concatenate([lo, np.zeros(r)]),
+        ub=np.concatenate([hi, np.full(r, np.inf)]),
+        solver="daqp",
+        primal_tol=1e-12,
+        dual_tol=1e-12,
+    )
+    return y[:n], np.concatenate([jrel, np.maximum(y[n:], 0.0)])
+
+
+def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None, obst=None):
+    """The QP of one step in plain numpy: (A, b, lo, hi, C, c_lo, joint relaxations) for
+    minimise 1/2 x^T A x - b^T x s.t. lo <= x <= hi, C x >= c_lo."""
     from .limits import (
         JointAccelerationLimit,
         JointPositionLimit,
@@ -101,26 +135,4 @@ def solve_limited(
     if SelfCollisionLimit in by:
         Cs, lo_s, _ = self_rows(config, by[SelfCollisionLimit])
         C, c_lo = np.vstack([C, Cs]), np.concatenate([c_lo, lo_s])
-    r = C.shape[0]
-    kw = dict(solver="daqp", lb=lo, ub=hi)
-    x = None
-    if r:
-        x = qpsolvers.solve_qp(A, -b, -C, -c_lo, **kw)
-    else:
-        x = qpsolvers.solve_qp(A, -b, **kw)
-    if x is not None:
-        return x, np.concatenate([jrel, np.zeros(r)])
-    # infeasible: one slack per row, cost rho max(A_ii, 1) / 2 s^2
-    w = rho * max(float(np.max(np.diag(A))), 1.0)
-    H = np.block([[A, np.zeros((n, r))], [np.zeros((r, n)), w * np.eye(r)]])
-    G = -np.hstack([C, np.eye(r)])
-    y = qpsolvers.solve_qp(
-        H,
-        np.concatenate([-b, np.zeros(r)]),
-        G,
-        -c_lo,
-        lb=np.concatenate([lo, np.zeros(r)]),
-        ub=np.concatenate([hi, np.full(r, np.inf)]),
-        solver="daqp",
-    )
-    return y[:n], np.concatenate([jrel, np.maximum(y[n:], 0.0)])
+    return A, b, lo, hi, C, c_lo, jrel
