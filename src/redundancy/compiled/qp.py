@@ -80,6 +80,45 @@ def _bad_float(v):
 
 
 @nb.njit(cache=True)
+def _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, a, w):
+    """x and u of the equality QP on the active set, from the factors.
+
+    With y = L^T x = Q1 a + Q2 c: the active rows N^T x = b+ give R^T a = b+, stationarity
+    H x + g = N u gives c = -J2^T g and R u = a + J1^T g; then x = J1 a + J2 c.
+    """
+    nv = x.shape[0]
+    nvb = lbx.shape[0]
+    for j in range(q):
+        i = A[j]
+        if i < nvb:
+            b = lbx[i] if S[j] > 0 else ubx[i]
+        else:
+            b = lb[i - nvb] if S[j] > 0 else ub[i - nvb]
+        s = S[j] * b
+        for k in range(j):
+            s -= R[k, j] * a[k]
+        a[j] = s / R[j, j]
+    for j in range(nv):
+        s = 0.0
+        for i in range(nv):
+            s += JT[j, i] * g[i]
+        d[j] = s
+    for i in range(nv):
+        x[i] = 0.0
+    for j in range(nv):
+        c = a[j] if j < q else -d[j]
+        for i in range(nv):
+            x[i] += JT[j, i] * c
+    for j in range(q):
+        w[j] = a[j] + d[j]
+    for j in range(q - 1, -1, -1):
+        s = w[j]
+        for k in range(j + 1, q):
+            s -= R[j, k] * u[k]
+        u[j] = s / R[j, j]
+
+
+@nb.njit(cache=True)
 def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     """Solve the QP above; returns the status (0 optimal, 1 infeasible, 2 max_iter reached,
     3 H not positive definite, 4 bad shapes or NaN/inf where not allowed).
@@ -199,6 +238,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
 
     q = 0
     it = 0
+    refined = False
     while True:
         # --- step 1: the most violated inactive constraint (violation / row norm)
         xs = 0.0
@@ -248,8 +288,15 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                     p = nv + k
                     side = -1
         if p < 0:
-            _finish(q, it, A, S, u, lam, iws)
-            return OPTIMAL
+            if refined:
+                _finish(q, it, A, S, u, lam, iws)
+                return OPTIMAL
+            # x and u were updated step by step; recompute both from the final active set
+            # (as accurate as the factors), then check the inactive constraints once more
+            _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, r, z)
+            refined = True
+            continue
+        refined = False
         if p < nv:
             pnorm = 1.0
             b = lbx[p] if side > 0 else ubx[p]
