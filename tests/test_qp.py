@@ -169,9 +169,9 @@ def test_random_qps_match_known_optimum_daqp_and_kkt(nv, m):
         check_kkt(H, g, lbx, ubx, C, lb, ub, x, lam)
         assert na >= np.count_nonzero(lam) and na <= nv
         xd = oracle(H, g, lbx, ubx, C, lb, ub)
-        if xd is None or max_err(x, xd) > tol:
+        if xd is None or max_err(x, xd) > 2 * tol:  # both within tol of x0: within 2 tol
             # daqp missed (fails or stops early): it must be daqp that is off, not us
-            assert xd is None or max_err(xd, x0) > 10 * max_err(x, x0), t
+            assert xd is None or max_err(xd, x0) > tol, t
             daqp_off += 1
     assert daqp_off <= n // 100
 
@@ -283,7 +283,7 @@ def test_equalities_one_sided_and_empty_sets(nv, m):
         H, g, lbx, ubx, C, lb, ub, x0 = random_qp(rng, nv, m, cond=10 ** rng.uniform(0, 4))
         # all constraints inactive: the unconstrained optimum
         xu = -np.linalg.solve(H, g)
-        big = 10 * (np.abs(xu).max() + 1) * (np.abs(C).sum(1) if m else 1)
+        big = 10 * (np.abs(xu).max() + 1) * np.abs(C).sum(1)
         st, x, lam, na = solve(H, g, -np.full(nv, np.inf), np.full(nv, np.inf), C, -big, big)
         assert st == 0 and na == 0 and max_err(x, xu) <= 1e-9 and np.all(lam == 0)
         # bounds exactly at the unconstrained optimum (active with zero multiplier)
@@ -304,14 +304,21 @@ def test_equalities_one_sided_and_empty_sets(nv, m):
             st, x, lam, _ = solve(H, g, lbx, ubx, C, lbe, ube)
             assert st == 0
             check_kkt(H, g, lbx, ubx, C, lbe, ube, x, lam)
-            xd = oracle(H, g, lbx, ubx, C, lbe, ube, solver="quadprog")
+            xd = oracle(H, g, lbx, ubx, C, lbe, ube)  # quadprog refuses dependent equalities
             assert max_err(x, xd) <= 1e-9, t
 
 
 def test_nv1_closed_form():
     for h, g, lo, hi in [(2.0, -4.0, -1.0, 1.0), (2.0, 4.0, -1.0, 1.0), (3.0, 0.3, -1, 1)]:
-        st, x, lam, na = solve(np.array([[h]]), np.array([g]), np.array([lo]), np.array([hi]),
-                               np.zeros((0, 1)), np.zeros(0), np.zeros(0))
+        st, x, lam, na = solve(
+            np.array([[h]]),
+            np.array([g]),
+            np.array([lo]),
+            np.array([hi]),
+            np.zeros((0, 1)),
+            np.zeros(0),
+            np.zeros(0),
+        )
         xs = np.clip(-g / h, lo, hi)
         assert st == 0 and abs(x[0] - xs) <= 1e-15
         assert abs(lam[0] - (-(h * xs + g))) <= 1e-14  # h x + g + lam = 0
@@ -330,7 +337,7 @@ def infeasible_cases():
     yield np.r_[1.0, box[0][1:]], np.r_[0.0, box[1][1:]], one[:0], [], []  # lbx > ubx
     yield box[0], box[1], one, [1.0], [0.0]  # lb > ub
     yield -np.full(nv, inf), np.full(nv, inf), np.vstack([one, one]), [1.0, 2.0], [1.0, 2.0]
-    yield box[0], box[1], np.vstack([I[:3], one]), [1, 1, 1, -inf], [1, 1, 1, 2.5]  # equalities
+    yield box[0], box[1], np.vstack([I[:3], one]), [1, 1, 1, 7.5], [1, 1, 1, inf]  # equalities
 
 
 def test_infeasible_problems_return_1_without_nan():
@@ -340,8 +347,16 @@ def test_infeasible_problems_return_1_without_nan():
             M = rng.normal(size=(7, 7))
             H = M.T @ M + 0.1 * np.eye(7)
             g = rng.normal(size=7) * 10
-            st, x, lam, _ = solve(H, g, lbx, ubx, np.asarray(C, float), np.asarray(lb, float),
-                                  np.asarray(ub, float), max_iter=200)
+            st, x, lam, _ = solve(
+                H,
+                g,
+                lbx,
+                ubx,
+                np.asarray(C, float),
+                np.asarray(lb, float),
+                np.asarray(ub, float),
+                max_iter=200,
+            )
             assert st == 1
             assert np.all(np.isfinite(x)) and np.all(np.isfinite(lam))
 
@@ -420,8 +435,20 @@ def _alloc_problem():
     rng = np.random.default_rng(3)
     H, g, lbx, ubx, C, lb, ub, _ = random_qp(rng, 7, 10, cond=1e3)
     nf, ni = qp_workspace_size(7, 10)
-    return (H, g, lbx, ubx, C, lb, ub, 10, np.zeros(7), np.zeros(17), np.zeros(nf),
-            np.zeros(ni, np.int64))
+    return (
+        H,
+        g,
+        lbx,
+        ubx,
+        C,
+        lb,
+        ub,
+        10,
+        np.zeros(7),
+        np.zeros(17),
+        np.zeros(nf),
+        np.zeros(ni, np.int64),
+    )
 
 
 def test_solve_qp_allocates_nothing():
@@ -442,17 +469,23 @@ def test_solve_qp_makes_no_numba_allocation():
     """tracemalloc cannot see numba's own allocator: count its allocations (NRT stats)."""
     code = (
         "from numba.core.runtime import rtsys\n"
-        "from tests.test_qp import _solve_many, _alloc_problem\n"
+        "from test_qp import _solve_many, _alloc_problem\n"
         "a = _alloc_problem()\n"
         "_solve_many(1, *a)\n"
         "s0 = rtsys.get_allocation_stats()\n"
-        "_solve_many(1000, *a)\n"
+        "_solve_many(1, *a)\n"
         "s1 = rtsys.get_allocation_stats()\n"
-        "print(s1.alloc - s0.alloc, s1.mi_alloc - s0.mi_alloc)\n"
-    )
+        "_solve_many(1000, *a)\n"
+        "s2 = rtsys.get_allocation_stats()\n"
+        "print(s2.alloc - 2 * s1.alloc + s0.alloc, s2.mi_alloc - 2 * s1.mi_alloc + s0.mi_alloc)\n"
+    )  # a call from Python makes one meminfo per array argument: 1000 solves, no more
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = dict(os.environ, NUMBA_NRT_STATS="1",
-               PYTHONPATH=os.pathsep.join([os.path.join(root, "src"), root]))
-    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True,
-                         text=True, check=True).stdout.split()
+    env = dict(
+        os.environ,
+        NUMBA_NRT_STATS="1",
+        PYTHONPATH=os.pathsep.join([os.path.join(root, "src"), os.path.join(root, "tests")]),
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True, check=True
+    ).stdout.split()
     assert out == ["0", "0"], out
