@@ -21,7 +21,7 @@ import numpy as np
 
 from redundancy.compiled.qp import qp_workspace_size, solve_qp
 
-SIZES = [(7, 10), (7, 30), (20, 40), (40, 80)]
+SIZES = [(7, 10), (7, 30), (20, 40), (30, 60), (40, 80)]
 
 
 def random_problem(rng: np.random.Generator, nv: int, m: int):

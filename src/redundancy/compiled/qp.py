@@ -56,6 +56,8 @@ BAD_INPUT = 4
 EPS_FEAS = 1e-11  # violation, relative to |b| + |n| |x|
 EPS_DEP = 1e-10  # linear dependence, relative to |J|_F |n|
 EPS_R = 1e-12  # positive dual direction, relative to max |r|
+# reassociation lets LLVM vectorise the dot products; NaN/inf semantics stay (no nnan/ninf)
+FASTMATH = {"reassoc", "contract"}
 
 
 @nb.njit(cache=True)
@@ -79,7 +81,7 @@ def _bad_float(v):
     return not (v - v == 0.0)  # NaN or +-inf
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, a, w):
     """x and u of the equality QP on the active set, from the factors.
 
@@ -118,7 +120,7 @@ def _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, a, w):
         u[j] = s / R[j, j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     """Solve the QP above; returns the status (0 optimal, 1 infeasible, 2 max_iter reached,
     3 H not positive definite, 4 bad shapes or NaN/inf where not allowed).
@@ -209,13 +211,15 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     for i in range(nv):
         for j in range(nv):
             JT[i, j] = 0.0
-    for i in range(nv):
-        JT[i, i] = 1.0 / L[i, i]
-        for j in range(i):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * JT[k, j]
-            JT[i, j] = s / L[i, i]
+    for i in range(nv):  # row i of L^-1 = (e_i - sum_k<i L[i, k] row k) / L[i, i]
+        for k in range(i):
+            lik = L[i, k]
+            for j in range(k + 1):
+                JT[i, j] -= lik * JT[k, j]
+        JT[i, i] = 1.0
+        w = 1.0 / L[i, i]
+        for j in range(i + 1):
+            JT[i, j] *= w
     jn = 0.0
     for i in range(nv):
         for j in range(i + 1):
