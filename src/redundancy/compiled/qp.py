@@ -63,7 +63,7 @@ FASTMATH = {"reassoc", "contract"}
 @nb.njit(cache=True)
 def qp_workspace_size(nv: int, m: int) -> tuple[int, int]:
     """(floats, ints) of the workspaces ``solve_qp`` needs for nv variables and m rows."""
-    return 2 * nv * nv + 4 * nv + 1 + m, 2 + 3 * nv + m
+    return 2 * nv * nv + 5 * nv + 1 + m, 2 + 3 * nv + m
 
 
 @nb.njit(cache=True)
@@ -82,42 +82,55 @@ def _bad_float(v):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
-def _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, a, w):
-    """x and u of the equality QP on the active set, from the factors.
+def _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, r1, a, d, w):
+    """One Newton correction of (x, u) on the equality QP of the active set, from the factors.
 
-    With y = L^T x = Q1 a + Q2 c: the active rows N^T x = b+ give R^T a = b+, stationarity
-    H x + g = N u gives c = -J2^T g and R u = a + J1^T g; then x = J1 a + J2 c.
+    Residuals r1 = -(H x + g - N u), r2 = b+ - N^T x (N the signed active normals). With
+    L^T dx = Q1 a + Q2 c: R^T a = r2, c = J2^T r1, R du = a - J1^T r1, dx = J1 a + J2 c.
+    From x = u = 0 this is the direct solve; a second call is one step of iterative
+    refinement, which removes the error of the explicit inverse in J (cond(H) eps |x|).
     """
     nv = x.shape[0]
-    nvb = lbx.shape[0]
+    for i in range(nv):
+        s = -g[i]
+        for k in range(i + 1):
+            s -= H[i, k] * x[k]
+        for k in range(i + 1, nv):
+            s -= H[k, i] * x[k]  # lower triangle only
+        r1[i] = s
     for j in range(q):
         i = A[j]
-        if i < nvb:
+        cu = u[j] * S[j]
+        if i < nv:
+            r1[i] += cu
             b = lbx[i] if S[j] > 0 else ubx[i]
+            v = x[i]
         else:
-            b = lb[i - nvb] if S[j] > 0 else ub[i - nvb]
-        s = S[j] * b
+            b = lb[i - nv] if S[j] > 0 else ub[i - nv]
+            v = 0.0
+            for k in range(nv):
+                ck = C[i - nv, k]
+                r1[k] += cu * ck
+                v += ck * x[k]
+        s = S[j] * (b - v)
         for k in range(j):
             s -= R[k, j] * a[k]
         a[j] = s / R[j, j]
     for j in range(nv):
         s = 0.0
         for i in range(nv):
-            s += JT[j, i] * g[i]
+            s += JT[j, i] * r1[i]
         d[j] = s
-    for i in range(nv):
-        x[i] = 0.0
     for j in range(nv):
-        c = a[j] if j < q else -d[j]
+        c = a[j] if j < q else d[j]
         for i in range(nv):
             x[i] += JT[j, i] * c
-    for j in range(q):
-        w[j] = a[j] + d[j]
     for j in range(q - 1, -1, -1):
-        s = w[j]
+        s = a[j] - d[j]
         for k in range(j + 1, q):
-            s -= R[j, k] * u[k]
-        u[j] = s / R[j, j]
+            s -= R[j, k] * w[k]
+        w[j] = s / R[j, j]
+        u[j] += w[j]
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -152,7 +165,8 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     z = fws[o + nv : o + 2 * nv]
     r = fws[o + 2 * nv : o + 3 * nv]
     u = fws[o + 3 * nv : o + 4 * nv + 1]
-    rn = fws[o + 4 * nv + 1 : o + 4 * nv + 1 + m]  # row norms
+    du = fws[o + 4 * nv + 1 : o + 5 * nv + 1]  # multiplier correction
+    rn = fws[o + 5 * nv + 1 : o + 5 * nv + 1 + m]  # row norms
     A = iws[2 : 2 + nv]  # active constraint indices (bounds 0..nv-1, rows nv..)
     S = iws[2 + nv : 2 + 2 * nv]  # their sides: +1 lower, -1 upper
     act = iws[2 + 2 * nv : 2 + 3 * nv + m]  # 1 if constraint i is active
@@ -297,7 +311,12 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                 return OPTIMAL
             # x and u were updated step by step; recompute both from the final active set
             # (as accurate as the factors), then check the inactive constraints once more
-            _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, r, z)
+            for i in range(nv):
+                x[i] = 0.0
+            for j in range(q):
+                u[j] = 0.0
+            for _ in range(2):
+                _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, z, r, d, du)
             refined = True
             continue
         refined = False
