@@ -5,14 +5,18 @@
 For each size (nv, m) the same seeded random strictly convex QPs (H = M^T M + eps I with
 cond(H) log-uniform in 1 ... 1e4; box bounds and two-sided rows, with about nv/2 of them
 made active at a chosen point) go through ``solve_qp`` called ``repeats`` times from a numba
-loop (time per solve) and through ``daqp.solve`` called ``repeats`` times from Python (time
-per call, and daqp's own C-side setup + solve time from its ``info``). Prints the median
-over problems, in microseconds, the ratio daqp / ours, and the median iteration counts.
+loop (time per solve), through ``daqp.solve`` called ``repeats`` times from Python (time
+per call, and daqp's own C-side setup + solve time from its ``info``), and through daqp's C
+entry point ``daqp_quadprog`` called from a numba loop (ctypes pointer into the daqp
+extension module; the DAQPProblem/DAQPResult structs are laid out by hand, x86_64, daqp
+0.9-0.11 headers; the solution is checked equal to ``daqp.solve``'s). Prints the median over
+problems in microseconds, the ratios to ours, and the median iteration counts.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import time
 
 import daqp
@@ -68,6 +72,48 @@ def time_ours(prob, repeats: int) -> tuple[float, int, np.ndarray]:
     return dt, int(iws[1]), x.copy()
 
 
+_daqp_quadprog = ctypes.CDLL(daqp.__file__).daqp_quadprog
+_daqp_quadprog.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+_daqp_quadprog.restype = None
+
+
+@nb.njit(cache=False)
+def daqp_c_many(n, nv, m, H, f, A, bu, bl, sense, x, lam, prob, res):
+    """Call daqp_quadprog(res, prob, NULL settings) n times; returns its exitflag."""
+    # DAQPProblem: int n, m, ms; H*, f*, A*, bupper*, blower*, sense*, break_points*, int nh,
+    # int problem_type (10 words); DAQPResult: x*, lam*, fval, soft_slack, int exitflag, ...
+    prob[0] = nv | ((nv + m) << 32)
+    prob[1] = nv
+    prob[2] = H.ctypes.data
+    prob[3] = f.ctypes.data
+    prob[4] = A.ctypes.data
+    prob[5] = bu.ctypes.data
+    prob[6] = bl.ctypes.data
+    prob[7] = sense.ctypes.data
+    prob[8] = 0
+    prob[9] = 0
+    res[0] = x.ctypes.data
+    res[1] = lam.ctypes.data
+    for _ in range(n):
+        _daqp_quadprog(res.ctypes.data, prob.ctypes.data, 0)
+    return res[4] & 0xFFFFFFFF
+
+
+def time_daqp_c(prob, repeats: int, x_ref: np.ndarray) -> float:
+    H, g, lbx, ubx, C, lb, ub = prob
+    nv, m = len(g), len(lb)
+    bu, bl = np.r_[ubx, ub], np.r_[lbx, lb]
+    sense = np.zeros(nv + m, np.int32)
+    x, lam = np.zeros(nv), np.zeros(nv + m)
+    P, R = np.zeros(10, np.int64), np.zeros(8, np.int64)
+    args = (nv, m, H.copy(), g.copy(), np.ascontiguousarray(C), bu, bl, sense, x, lam, P, R)
+    assert daqp_c_many(1, *args) == 1
+    assert np.array_equal(x, x_ref)  # the same solver as daqp.solve: the structs are right
+    t0 = time.perf_counter()
+    daqp_c_many(repeats, *args)
+    return (time.perf_counter() - t0) / repeats
+
+
 def time_daqp(prob, repeats: int) -> tuple[float, float, int, np.ndarray]:
     H, g, lbx, ubx, C, lb, ub = prob
     bu, bl = np.r_[ubx, ub], np.r_[lbx, lb]
@@ -89,7 +135,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     print(
         f"{'nv':>3} {'m':>3} | {'ours us':>8} {'iters':>5} | {'daqp py us':>10} "
-        f"{'daqp C us':>9} {'iters':>5} | {'py/ours':>7} {'C/ours':>6} | max |dx|"
+        f"{'daqp info':>9} {'numba->C':>8} {'iters':>5} | {'py/ours':>7} {'C/ours':>6} | max |dx|"
     )
     for nv, m in SIZES:
         rows = []
@@ -97,13 +143,14 @@ def main() -> None:
             prob = random_problem(rng, nv, m)
             t_o, it_o, x_o = time_ours(prob, args.repeats)
             t_d, t_c, it_d, x_d = time_daqp(prob, args.repeats)
-            rows.append((t_o, it_o, t_d, t_c, it_d, np.abs(x_o - x_d).max()))
+            t_n = time_daqp_c(prob, args.repeats, x_d)
+            rows.append((t_o, it_o, t_d, t_c, t_n, it_d, np.abs(x_o - x_d).max()))
         a = np.array(rows)
         med = np.median(a, axis=0)
         print(
             f"{nv:3d} {m:3d} | {1e6 * med[0]:8.2f} {med[1]:5.0f} | {1e6 * med[2]:10.2f} "
-            f"{1e6 * med[3]:9.2f} {med[4]:5.0f} | {med[2] / med[0]:7.1f} {med[3] / med[0]:6.1f}"
-            f" | {a[:, 5].max():.1e}"
+            f"{1e6 * med[3]:9.2f} {1e6 * med[4]:8.2f} {med[5]:5.0f} | {med[2] / med[0]:7.1f} "
+            f"{med[4] / med[0]:6.1f} | {a[:, 6].max():.1e}"
         )
 
 
