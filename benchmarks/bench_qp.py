@@ -9,8 +9,9 @@ loop (time per solve), through ``daqp.solve`` called ``repeats`` times from Pyth
 per call, and daqp's own C-side setup + solve time from its ``info``), and through daqp's C
 entry point ``daqp_quadprog`` called from a numba loop (ctypes pointer into the daqp
 extension module; the DAQPProblem/DAQPResult structs are laid out by hand, x86_64, daqp
-0.9-0.11 headers; the solution is checked equal to ``daqp.solve``'s). Prints the median over
-problems in microseconds, the ratios to ours, and the median iteration counts.
+0.9-0.11 headers; the solution is checked equal to ``daqp.solve``'s). Each time is the
+fastest of 5 blocks of ``repeats`` calls (daqp's info: its fastest call); printed are
+medians over problems in microseconds, the ratios to ours, and the median iteration counts.
 """
 
 from __future__ import annotations
@@ -50,6 +51,17 @@ def random_problem(rng: np.random.Generator, nv: int, m: int):
     return H, g, lo[:nv], hi[:nv], C, lo[nv:], hi[nv:]
 
 
+def best_of(fn, blocks: int = 5) -> float:
+    """Fastest of ``blocks`` timed runs of fn (s): the machine is shared, preemption only
+    ever adds time."""
+    times = []
+    for _ in range(blocks):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
 @nb.njit(cache=True)
 def solve_many(n, H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws):
     st = 0
@@ -66,9 +78,7 @@ def time_ours(prob, repeats: int) -> tuple[float, int, np.ndarray]:
     fws, iws = np.zeros(nf), np.zeros(ni, np.int64)
     args = (H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws)
     assert solve_many(1, *args) == 0
-    t0 = time.perf_counter()
-    solve_many(repeats, *args)
-    dt = (time.perf_counter() - t0) / repeats
+    dt = best_of(lambda: solve_many(repeats, *args)) / repeats
     return dt, int(iws[1]), x.copy()
 
 
@@ -109,9 +119,7 @@ def time_daqp_c(prob, repeats: int, x_ref: np.ndarray) -> float:
     args = (nv, m, H.copy(), g.copy(), np.ascontiguousarray(C), bu, bl, sense, x, lam, P, R)
     assert daqp_c_many(1, *args) == 1
     assert np.array_equal(x, x_ref)  # the same solver as daqp.solve: the structs are right
-    t0 = time.perf_counter()
-    daqp_c_many(repeats, *args)
-    return (time.perf_counter() - t0) / repeats
+    return best_of(lambda: daqp_c_many(repeats, *args)) / repeats
 
 
 def time_daqp(prob, repeats: int) -> tuple[float, float, int, np.ndarray]:
@@ -120,11 +128,15 @@ def time_daqp(prob, repeats: int) -> tuple[float, float, int, np.ndarray]:
     sense = np.zeros(len(bu), dtype=np.intc)
     x, _, flag, info = daqp.solve(H, g, C, bu, bl, sense)
     assert flag == 1
-    t0 = time.perf_counter()
-    for _ in range(repeats):
-        _, _, _, info = daqp.solve(H, g, C, bu, bl, sense)
-    dt = (time.perf_counter() - t0) / repeats
-    return dt, info["setup_time"] + info["solve_time"], int(info["iterations"]), x
+    c_times = []
+
+    def run():
+        for _ in range(repeats):
+            _, _, _, info = daqp.solve(H, g, C, bu, bl, sense)
+            c_times.append(info["setup_time"] + info["solve_time"])
+
+    dt = best_of(run) / repeats
+    return dt, min(c_times), int(info["iterations"]), x
 
 
 def main() -> None:

@@ -87,8 +87,8 @@ def _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, r1, a, d, w):
 
     Residuals r1 = -(H x + g - N u), r2 = b+ - N^T x (N the signed active normals). With
     L^T dx = Q1 a + Q2 c: R^T a = r2, c = J2^T r1, R du = a - J1^T r1, dx = J1 a + J2 c.
-    From x = u = 0 this is the direct solve; a second call is one step of iterative
-    refinement, which removes the error of the explicit inverse in J (cond(H) eps |x|).
+    From the dual active-set iterate this is one step of iterative refinement: it removes the
+    error of the explicit inverse in J and of the step-by-step updates (cond(H) eps |x|).
     """
     nv = x.shape[0]
     for i in range(nv):
@@ -216,11 +216,12 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
             return NOT_CONVEX
         dj = np.sqrt(s)
         L[j, j] = dj
+        wj = 1.0 / dj
         for i in range(j + 1, nv):
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / dj
+            L[i, j] = s * wj
     # --- J^T = L^-1 (lower triangular), by forward substitution on the identity
     for i in range(nv):
         for j in range(nv):
@@ -309,14 +310,10 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
             if refined:
                 _finish(q, it, A, S, u, lam, iws)
                 return OPTIMAL
-            # x and u were updated step by step; recompute both from the final active set
-            # (as accurate as the factors), then check the inactive constraints once more
-            for i in range(nv):
-                x[i] = 0.0
-            for j in range(q):
-                u[j] = 0.0
-            for _ in range(2):
-                _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, z, r, d, du)
+            # x and u were updated step by step (and x = -J J^T g carries the error of the
+            # explicit inverse): one Newton correction on the final active set, from the
+            # residuals of the data, then check the inactive constraints once more
+            _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, z, r, d, du)
             refined = True
             continue
         refined = False
@@ -407,7 +404,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                     b0 = d[j]
                     if b0 == 0.0:
                         continue
-                    h = np.hypot(a0, b0)
+                    h = np.sqrt(a0 * a0 + b0 * b0)
                     c = a0 / h
                     sn = b0 / h
                     d[j - 1] = h
@@ -441,7 +438,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                 b0 = R[j + 1, j]
                 if b0 == 0.0:
                     continue
-                h = np.hypot(a0, b0)
+                h = np.sqrt(a0 * a0 + b0 * b0)
                 c = a0 / h
                 sn = b0 / h
                 R[j, j] = h
