@@ -489,3 +489,38 @@ def test_solve_qp_makes_no_numba_allocation():
         [sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True, check=True
     ).stdout.split()
     assert out == ["0", "0"], out
+
+
+# --------------------------------------------------------------------------- numpy twin
+def test_compiled_equals_the_numpy_reference():
+    """The same algorithm in plain numpy (redundancy.reference.qp): same x, the same active
+    set and multipliers where they are unique (no weakly active constraint), same statuses."""
+    from redundancy.reference.qp import solve_qp as solve_ref
+
+    rng = np.random.default_rng(21)
+    for nv, m in [(1, 0), (1, 3), *SIZES]:
+        for t in range(40):
+            weak = 0.0 if t % 2 else 0.1
+            H, g, lbx, ubx, C, lb, ub, _ = random_qp(
+                rng, nv, m, cond=10 ** rng.uniform(0, 4), weak=weak
+            )
+            st, x, lam, na = solve(H, g, lbx, ubx, C, lb, ub)
+            st_r, x_r, lam_r, na_r = solve_ref(H, g, lbx, ubx, C, lb, ub)
+            assert st == st_r == 0
+            assert max_err(x, x_r) <= 1e-11, (nv, m, t)
+            if weak == 0.0:
+                assert na == na_r
+                assert np.abs(lam - lam_r).max() <= 1e-11 * max(1.0, np.abs(lam).max())
+    for lbx, ubx, C, lb, ub in infeasible_cases():
+        M = rng.normal(size=(7, 7))
+        H, g = M.T @ M + 0.1 * np.eye(7), rng.normal(size=7)
+        args = (
+            H,
+            g,
+            lbx,
+            ubx,
+            np.reshape(C, (-1, 7)),
+            np.asarray(lb, float),
+            np.asarray(ub, float),
+        )
+        assert solve(*args)[0] == solve_ref(*args)[0] == 1
