@@ -1,6 +1,6 @@
 """Benchmark: the compiled dense QP (redundancy.compiled.qp) vs daqp's Python API.
 
-    python benchmarks/bench_qp.py [--problems 50] [--repeats 200]
+    python benchmarks/bench_qp.py [--problems 50] [--repeats 20]
 
 For each size (nv, m) the same seeded random strictly convex QPs (H = M^T M + eps I with
 cond(H) log-uniform in 1 ... 1e4; box bounds and two-sided rows, with about nv/2 of them
@@ -10,7 +10,7 @@ per call, and daqp's own C-side setup + solve time from its ``info``), and throu
 entry point ``daqp_quadprog`` called from a numba loop (ctypes pointer into the daqp
 extension module; the DAQPProblem/DAQPResult structs are laid out by hand, x86_64, daqp
 0.9-0.11 headers; the solution is checked equal to ``daqp.solve``'s). Each time is the
-fastest of 5 blocks of ``repeats`` calls (daqp's info: its fastest call); printed are
+fastest of 20 blocks of ``repeats`` calls (daqp's info: its fastest call); printed are
 medians over problems in microseconds, the ratios to ours, and the median iteration counts.
 """
 
@@ -51,7 +51,7 @@ def random_problem(rng: np.random.Generator, nv: int, m: int):
     return H, g, lo[:nv], hi[:nv], C, lo[nv:], hi[nv:]
 
 
-def best_of(fn, blocks: int = 5) -> float:
+def best_of(fn, blocks: int = 20) -> float:
     """Fastest of ``blocks`` timed runs of fn (s): the machine is shared, preemption only
     ever adds time."""
     times = []
@@ -142,7 +142,7 @@ def time_daqp(prob, repeats: int) -> tuple[float, float, int, np.ndarray]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", type=int, default=50)
-    ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     print(
