@@ -21,7 +21,9 @@ rotations on R and J. A new normal that is linearly dependent on the active ones
 of J^T n outside the active range is below the tolerance) gives a pure dual step that drops
 a constraint; if no active inequality multiplier can decrease, the dual is unbounded, i.e.
 the QP is primal infeasible (status 1). The dual objective rises at every step, so the
-active set never repeats; max_iter bounds the work anyway.
+active set never repeats; max_iter bounds the work anyway. At the end one Newton correction
+on the final active set (from the residuals of the data) removes the error of the
+step-by-step updates and of the explicit inverse in J.
 
 Sign convention of the multipliers ``lam`` (bounds first, then rows): positive when the
 upper side is active, negative when the lower side is active, 0 when inactive, so that at
@@ -141,9 +143,11 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     H (nv, nv) SPD (lower triangle read, not modified); g (nv,); lbx, ubx (nv,) may hold
     +-inf; C (mcap, nv), lb, ub (mcap,): only the first m rows are used; x (nv,) receives
     the solution (for status 1 and 2, the last iterate, which satisfies the constraints
-    active so far; for 3 and 4, zeros); lam (>= nv + m,) the multipliers (sign convention in
-    the module docstring; entries past nv + m are zeroed); fws (float64), iws (int64) of at
-    least ``qp_workspace_size(nv, m)``. Units are the caller's (x in rad/s for the step).
+    active so far; for 3, for 1 from the bound checks and for 4 from NaN/inf, zeros; a
+    bad shape returns 4 before touching x and lam); lam (>= nv + m,) the multipliers (sign
+    convention in the module docstring; entries past nv + m are zeroed); fws (float64), iws
+    (int64) of at least ``qp_workspace_size(nv, m)``. Units are the caller's (x in rad/s
+    for the step).
     """
     nv = H.shape[0]
     if nv < 1 or H.shape[1] != nv or g.shape[0] != nv or lbx.shape[0] != nv:
