@@ -21,7 +21,9 @@ rotations on R and J. A new normal that is linearly dependent on the active ones
 of J^T n outside the active range is below the tolerance) gives a pure dual step that drops
 a constraint; if no active inequality multiplier can decrease, the dual is unbounded, i.e.
 the QP is primal infeasible (status 1). The dual objective rises at every step, so the
-active set never repeats; max_iter bounds the work anyway.
+active set never repeats; max_iter bounds the work anyway. At the end one Newton correction
+on the final active set (from the residuals of the data) removes the error of the
+step-by-step updates and of the explicit inverse in J.
 
 Sign convention of the multipliers ``lam`` (bounds first, then rows): positive when the
 upper side is active, negative when the lower side is active, 0 when inactive, so that at
@@ -56,12 +58,14 @@ BAD_INPUT = 4
 EPS_FEAS = 1e-11  # violation, relative to |b| + |n| |x|
 EPS_DEP = 1e-10  # linear dependence, relative to |J|_F |n|
 EPS_R = 1e-12  # positive dual direction, relative to max |r|
+# reassociation lets LLVM vectorise the dot products; NaN/inf semantics stay (no nnan/ninf)
+FASTMATH = {"reassoc", "contract"}
 
 
 @nb.njit(cache=True)
 def qp_workspace_size(nv: int, m: int) -> tuple[int, int]:
     """(floats, ints) of the workspaces ``solve_qp`` needs for nv variables and m rows."""
-    return 2 * nv * nv + 4 * nv + 1 + m, 2 + 3 * nv + m
+    return 2 * nv * nv + 5 * nv + 1 + m, 2 + 3 * nv + m
 
 
 @nb.njit(cache=True)
@@ -79,46 +83,59 @@ def _bad_float(v):
     return not (v - v == 0.0)  # NaN or +-inf
 
 
-@nb.njit(cache=True)
-def _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, a, w):
-    """x and u of the equality QP on the active set, from the factors.
+@nb.njit(cache=True, fastmath=FASTMATH)
+def _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, r1, a, d, w):
+    """One Newton correction of (x, u) on the equality QP of the active set, from the factors.
 
-    With y = L^T x = Q1 a + Q2 c: the active rows N^T x = b+ give R^T a = b+, stationarity
-    H x + g = N u gives c = -J2^T g and R u = a + J1^T g; then x = J1 a + J2 c.
+    Residuals r1 = -(H x + g - N u), r2 = b+ - N^T x (N the signed active normals). With
+    L^T dx = Q1 a + Q2 c: R^T a = r2, c = J2^T r1, R du = a - J1^T r1, dx = J1 a + J2 c.
+    From the dual active-set iterate this is one step of iterative refinement: it removes the
+    error of the explicit inverse in J and of the step-by-step updates (cond(H) eps |x|).
     """
     nv = x.shape[0]
-    nvb = lbx.shape[0]
+    for i in range(nv):
+        s = -g[i]
+        for k in range(i + 1):
+            s -= H[i, k] * x[k]
+        for k in range(i + 1, nv):
+            s -= H[k, i] * x[k]  # lower triangle only
+        r1[i] = s
     for j in range(q):
         i = A[j]
-        if i < nvb:
+        cu = u[j] * S[j]
+        if i < nv:
+            r1[i] += cu
             b = lbx[i] if S[j] > 0 else ubx[i]
+            v = x[i]
         else:
-            b = lb[i - nvb] if S[j] > 0 else ub[i - nvb]
-        s = S[j] * b
+            b = lb[i - nv] if S[j] > 0 else ub[i - nv]
+            v = 0.0
+            for k in range(nv):
+                ck = C[i - nv, k]
+                r1[k] += cu * ck
+                v += ck * x[k]
+        s = S[j] * (b - v)
         for k in range(j):
             s -= R[k, j] * a[k]
         a[j] = s / R[j, j]
     for j in range(nv):
         s = 0.0
         for i in range(nv):
-            s += JT[j, i] * g[i]
+            s += JT[j, i] * r1[i]
         d[j] = s
-    for i in range(nv):
-        x[i] = 0.0
     for j in range(nv):
-        c = a[j] if j < q else -d[j]
+        c = a[j] if j < q else d[j]
         for i in range(nv):
             x[i] += JT[j, i] * c
-    for j in range(q):
-        w[j] = a[j] + d[j]
     for j in range(q - 1, -1, -1):
-        s = w[j]
+        s = a[j] - d[j]
         for k in range(j + 1, q):
-            s -= R[j, k] * u[k]
-        u[j] = s / R[j, j]
+            s -= R[j, k] * w[k]
+        w[j] = s / R[j, j]
+        u[j] += w[j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     """Solve the QP above; returns the status (0 optimal, 1 infeasible, 2 max_iter reached,
     3 H not positive definite, 4 bad shapes or NaN/inf where not allowed).
@@ -126,9 +143,11 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     H (nv, nv) SPD (lower triangle read, not modified); g (nv,); lbx, ubx (nv,) may hold
     +-inf; C (mcap, nv), lb, ub (mcap,): only the first m rows are used; x (nv,) receives
     the solution (for status 1 and 2, the last iterate, which satisfies the constraints
-    active so far; for 3 and 4, zeros); lam (>= nv + m,) the multipliers (sign convention in
-    the module docstring; entries past nv + m are zeroed); fws (float64), iws (int64) of at
-    least ``qp_workspace_size(nv, m)``. Units are the caller's (x in rad/s for the step).
+    active so far; for 3, for 1 from the bound checks and for 4 from NaN/inf, zeros; a
+    bad shape returns 4 before touching x and lam); lam (>= nv + m,) the multipliers (sign
+    convention in the module docstring; entries past nv + m are zeroed); fws (float64), iws
+    (int64) of at least ``qp_workspace_size(nv, m)``. Units are the caller's (x in rad/s
+    for the step).
     """
     nv = H.shape[0]
     if nv < 1 or H.shape[1] != nv or g.shape[0] != nv or lbx.shape[0] != nv:
@@ -150,7 +169,8 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     z = fws[o + nv : o + 2 * nv]
     r = fws[o + 2 * nv : o + 3 * nv]
     u = fws[o + 3 * nv : o + 4 * nv + 1]
-    rn = fws[o + 4 * nv + 1 : o + 4 * nv + 1 + m]  # row norms
+    du = fws[o + 4 * nv + 1 : o + 5 * nv + 1]  # multiplier correction
+    rn = fws[o + 5 * nv + 1 : o + 5 * nv + 1 + m]  # row norms
     A = iws[2 : 2 + nv]  # active constraint indices (bounds 0..nv-1, rows nv..)
     S = iws[2 + nv : 2 + 2 * nv]  # their sides: +1 lower, -1 upper
     act = iws[2 + 2 * nv : 2 + 3 * nv + m]  # 1 if constraint i is active
@@ -200,22 +220,25 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
             return NOT_CONVEX
         dj = np.sqrt(s)
         L[j, j] = dj
+        wj = 1.0 / dj
         for i in range(j + 1, nv):
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / dj
+            L[i, j] = s * wj
     # --- J^T = L^-1 (lower triangular), by forward substitution on the identity
     for i in range(nv):
         for j in range(nv):
             JT[i, j] = 0.0
-    for i in range(nv):
-        JT[i, i] = 1.0 / L[i, i]
-        for j in range(i):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * JT[k, j]
-            JT[i, j] = s / L[i, i]
+    for i in range(nv):  # row i of L^-1 = (e_i - sum_k<i L[i, k] row k) / L[i, i]
+        for k in range(i):
+            lik = L[i, k]
+            for j in range(k + 1):
+                JT[i, j] -= lik * JT[k, j]
+        JT[i, i] = 1.0
+        w = 1.0 / L[i, i]
+        for j in range(i + 1):
+            JT[i, j] *= w
     jn = 0.0
     for i in range(nv):
         for j in range(i + 1):
@@ -291,9 +314,10 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
             if refined:
                 _finish(q, it, A, S, u, lam, iws)
                 return OPTIMAL
-            # x and u were updated step by step; recompute both from the final active set
-            # (as accurate as the factors), then check the inactive constraints once more
-            _refine(q, A, S, JT, R, g, lbx, ubx, lb, ub, x, u, d, r, z)
+            # x and u were updated step by step (and x = -J J^T g carries the error of the
+            # explicit inverse): one Newton correction on the final active set, from the
+            # residuals of the data, then check the inactive constraints once more
+            _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, z, r, d, du)
             refined = True
             continue
         refined = False
@@ -384,7 +408,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                     b0 = d[j]
                     if b0 == 0.0:
                         continue
-                    h = np.hypot(a0, b0)
+                    h = np.sqrt(a0 * a0 + b0 * b0)
                     c = a0 / h
                     sn = b0 / h
                     d[j - 1] = h
@@ -418,7 +442,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                 b0 = R[j + 1, j]
                 if b0 == 0.0:
                     continue
-                h = np.hypot(a0, b0)
+                h = np.sqrt(a0 * a0 + b0 * b0)
                 c = a0 / h
                 sn = b0 / h
                 R[j, j] = h
