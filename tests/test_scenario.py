@@ -65,7 +65,7 @@ CASES = [
     (
         "not a rotation",
         _set(["path", "start", "rotation"], [[1, 0, 0], [0, 1, 0], [0, 0, 2]]),
-        r"path\.start\.rotation is not a rotation matrix",
+        r"path\.start\.rotation: not a rotation matrix",
     ),
     ("unknown robot", _set(["robot"], "r2d2"), r"^robot: unknown robot 'r2d2'"),
     ("unknown choice", _set(["damping", "mode"], "magic"), r"^damping\.mode: must be one of"),

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import as_array, as_index
+from ._validate import as_array, as_index, describe, holds_bool
 from .compiled import kinematics as ck
 from .exceptions import ModelError
 from .model.dh import dh_chain
@@ -54,59 +54,68 @@ class Robot:
 
     def __post_init__(self) -> None:
         for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
-            raw = np.asarray(getattr(self, nm))
-            if raw.dtype.kind not in "iuf":
-                raise ModelError(f"{nm} must be numeric")
+            value = getattr(self, nm)
+            try:
+                raw = np.asarray(value)
+            except (TypeError, ValueError):
+                raise ModelError(f"{nm}: must be numeric, got {describe(value)}") from None
+            if raw.dtype.kind not in "iuf" or holds_bool(value):
+                raise ModelError(f"{nm}: must be numeric, got {describe(value)}")
             object.__setattr__(self, nm, raw.astype(float))
         sp = np.asarray(self.self_pairs)
         if sp.size and (sp.dtype.kind not in "iu" or sp.ndim != 2 or sp.shape[1] != 2):
-            raise ModelError("self_pairs must be integer pairs of body indices, shape (k, 2)")
+            raise ModelError("self_pairs: must be integer pairs of body indices, shape (k, 2)")
         object.__setattr__(self, "self_pairs", sp.astype(np.int64).reshape(-1, 2))
+        same = self.self_pairs[self.self_pairs[:, 0] == self.self_pairs[:, 1]]
+        if same.size:
+            raise ModelError(f"self_pairs: pairs body {same[0, 0]} with itself")
         if self.axes.ndim != 2 or self.axes.shape[1] != 3:
-            raise ModelError(f"axes must have shape (n, 3), got {self.axes.shape}")
+            raise ModelError(f"axes: must have shape (n, 3), got {self.axes.shape}")
         n = self.axes.shape[0]
         for nm in ("P", "axes", "home"):
             if not np.all(np.isfinite(getattr(self, nm))):
-                raise ModelError(f"{nm} must be finite")
+                raise ModelError(f"{nm}: must be finite")
         if self.P.shape == (n + 1, 4, 4):
             R = self.P[:, :3, :3]
             rigid = np.allclose(R @ np.swapaxes(R, 1, 2), np.eye(3), atol=1e-6) and np.allclose(
                 self.P[:, 3], [0, 0, 0, 1]
             )
             if not rigid:
-                raise ModelError("placements (base, DH links, tip) must be rigid transforms")
+                raise ModelError("P: the placements (base, DH links, tip) must be rigid transforms")
         if np.any(np.isnan(self.lower)) or np.any(np.isnan(self.upper)):
-            raise ModelError("joint limits lower and upper must not be NaN")
+            raise ModelError("lower/upper: joint limits must not be NaN")
         if np.any(np.isnan(self.velocity)) or np.any(self.velocity < 0):
-            raise ModelError("velocity limits must be >= 0 (inf for none)")
+            raise ModelError("velocity: joint speed limits must be >= 0 (inf for none)")
         if self.bodies.size:
             b = self.bodies
             if b.ndim != 2 or b.shape[1] != 9 or not np.all(np.isfinite(b)):
-                raise ModelError("bodies must be finite rows [link, kind, p0, p1, radius]")
+                raise ModelError("bodies: must be finite rows [link, kind, p0, p1, radius]")
             if np.any(b[:, 8] < 0) or not np.all(np.isin(b[:, 1], (0, 1, 2))):
-                raise ModelError("bodies need kind 0, 1 or 2 and a radius >= 0")
+                raise ModelError("bodies: need kind 0, 1 or 2 and a radius >= 0")
             if not np.all(b[:, 0] == np.round(b[:, 0])):
-                raise ModelError("body link indices must be whole numbers")
+                raise ModelError("bodies: link indices must be whole numbers")
         cl = self.characteristic_length
         if isinstance(cl, bool) or not isinstance(cl, int | float) or not np.isfinite(cl) or cl < 0:
-            raise ModelError(f"characteristic_length must be a finite length >= 0, got {cl!r}")
+            raise ModelError(
+                f"characteristic_length: must be a finite length >= 0, got {describe(cl)}"
+            )
         if self.P.shape != (n + 1, 4, 4):
-            raise ModelError(f"P must have shape ({n + 1}, 4, 4), got {self.P.shape}")
+            raise ModelError(f"P: must have shape ({n + 1}, 4, 4), got {self.P.shape}")
         norms = np.linalg.norm(self.axes, axis=1)
         if not np.allclose(norms, 1.0, atol=1e-9):
-            raise ModelError("joint axes must be unit vectors")
+            raise ModelError("axes: joint axes must be unit vectors")
         for nm in ("lower", "upper", "velocity", "home"):
             if getattr(self, nm).shape != (n,):
-                raise ModelError(f"{nm} must have shape ({n},), got {getattr(self, nm).shape}")
+                raise ModelError(f"{nm}: must have shape ({n},), got {getattr(self, nm).shape}")
         if np.any(self.lower > self.upper):
-            raise ModelError("a joint has lower limit > upper limit")
+            raise ModelError("lower/upper: a joint has lower limit > upper limit")
         if self.bodies.size == 0:
             object.__setattr__(self, "bodies", np.zeros((0, 9)))
         if self.bodies.size and (self.bodies[:, 0].max() > n or self.bodies[:, 0].min() < 0):
-            raise ModelError(f"a body is attached to a link outside 0..{n}")
+            raise ModelError(f"bodies: a body is attached to a link outside 0..{n}")
         m = self.bodies.shape[0]
         if self.self_pairs.size and (self.self_pairs.min() < 0 or self.self_pairs.max() >= m):
-            raise ModelError(f"self_pairs index a body outside 0..{m - 1}")
+            raise ModelError(f"self_pairs: index a body outside 0..{m - 1}")
         if self.characteristic_length <= 0.0:
             # Default: mean distance between consecutive joint origins at home, a length
             # of the arm's own scale.
@@ -148,9 +157,12 @@ class Robot:
         def col(x, default, name):
             if x is None:
                 return np.full(n, default)
-            raw = np.asarray(x)
-            if raw.dtype.kind not in "iuf" or raw.size != n:
-                raise ModelError(f"{name} must be {n} numbers")
+            try:
+                raw = np.asarray(x)
+            except (TypeError, ValueError):
+                raise ModelError(f"{name}: must be {n} numbers, got {describe(x)}") from None
+            if raw.dtype.kind not in "iuf" or raw.size != n or holds_bool(x):
+                raise ModelError(f"{name}: must be {n} numbers, got {describe(x)}")
             return raw.astype(float).ravel()
 
         return cls(
@@ -241,7 +253,7 @@ class Robot:
             if len(p) != 2 or not all(
                 isinstance(i, int | np.integer) and not isinstance(i, bool) for i in p
             ):
-                raise ModelError(f"self_pairs must be pairs of body indices, got {p!r}")
+                raise ModelError(f"self_pairs: must be pairs of body indices, got {describe(p)}")
             return tuple(sorted(int(i) for i in p))
 
         add = [pair(p) for p in add]

@@ -19,6 +19,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from ._table import Table
+from ._validate import cut, describe
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
 from .exceptions import RedundancyError, ScenarioError
@@ -35,6 +36,7 @@ from .tasks import (
 from .tasks.obstacles import MovingObstacle
 
 UNITS = {"m": 1.0, "mm": 1e-3}
+W_UNIT = " (a weight per mm^2 is multiplied by 1e6)"
 KIND_IDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
 
 
@@ -89,7 +91,9 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
         path = FsPath(f) if FsPath(f).is_absolute() else base_dir / f
         dirs = t.raw("package_dirs", [])
         if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
-            raise ScenarioError(f"{where}.package_dirs: must be a list of directory names")
+            raise ScenarioError(
+                f"{where}.package_dirs: must be a list of directory names, got {describe(dirs)}"
+            )
         try:
             robot = load_urdf_robot(
                 path,
@@ -132,8 +136,20 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
         raise ScenarioError(f"{where}: {exc}") from None
 
 
+def _check_limits(q, lower, upper, robot: Robot, where: str, whose: str) -> None:
+    """An initial q outside the joint limits is an error naming the joint (rad, deg shown)."""
+    for i in range(robot.n):
+        if not lower[i] <= q[i] <= upper[i]:
+            side, lim = ("lower", lower[i]) if q[i] < lower[i] else ("upper", upper[i])
+            raise ScenarioError(
+                f"{where}: joint {i + 1} ({robot.joint_names[i]}) starts at "
+                f"{np.degrees(q[i]):.2f} deg, outside {whose} {side} limit "
+                f"{np.degrees(lim):.2f} deg"
+            )
+
+
 def _pose(t: Table, scale: float, fallback) -> tuple[np.ndarray, np.ndarray]:
-    p = t.array("position", (3,)) * scale if t.has("position") else fallback[0]
+    p = t.array("position", (3,), scale=scale) if t.has("position") else fallback[0]
     if t.has("rotation"):
         from ._validate import as_rotation
 
@@ -166,16 +182,16 @@ def _motion(value, where: str, scale: float):
             m = Static()
         elif kind == "linear":
             m = Linear(
-                t.array("velocity", (3,)) * scale,
+                t.array("velocity", (3,), scale=scale),
                 t.number("t_start", 0.0),
                 t.number("t_stop", np.inf) if t.has("t_stop") else np.inf,
             )
         elif kind == "waypoints":
             times = t.array("times", None)
-            m = Waypoints(times, t.array("points", (times.size, 3)) * scale)
+            m = Waypoints(times, t.array("points", (times.size, 3), scale=scale))
         else:
             m = Periodic(
-                t.array("amplitude", (3,)) * scale,
+                t.array("amplitude", (3,), scale=scale),
                 t.number("period", positive=True),
                 t.number("phase", 0.0),
             )
@@ -190,17 +206,35 @@ def _motion(value, where: str, scale: float):
 def _obstacle(value, where: str, scale: float) -> MovingObstacle:
     t = Table(value, where)
     kind = t.string("kind", tuple(KIND_IDS))
-    r = t.number("radius", minimum=0.0) * scale
+    r = t.number("radius", minimum=0.0, scale=scale)
     if kind == "sphere":
-        c = t.array("center", (3,)) * scale
+        c = t.array("center", (3,), scale=scale)
         row = np.r_[0, c, c, r]
     else:
-        row = np.r_[KIND_IDS[kind], t.array("p0", (3,)) * scale, t.array("p1", (3,)) * scale, r]
-    margin = t.number("soi_margin", 0.0, minimum=0.0) * scale
+        p0, p1 = t.array("p0", (3,), scale=scale), t.array("p1", (3,), scale=scale)
+        row = np.r_[KIND_IDS[kind], p0, p1, r]
+    margin = t.number("soi_margin", 0.0, minimum=0.0, scale=scale)
     motion = _motion(t.raw("motion", None), t.path("motion"), scale)
     name = t.string("name", None, "")
     t.done()
-    return MovingObstacle(row, soi_margin=margin, motion=motion, name=name)
+    try:
+        return MovingObstacle(row, soi_margin=margin, motion=motion, name=name)
+    except RedundancyError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+
+
+def _obstacle_label(k: int, ob: MovingObstacle) -> str:
+    return f"obstacles[{k}]" + (f" ({cut(ob.name, 40)!r})" if ob.name else "")
+
+
+def _check_gain(t: Table, gain: float, dt: float) -> float:
+    """K dt < 2: the explicit Euler step of e_dot = -K e is stable only there (|1 - K dt| < 1)."""
+    if gain * dt >= 2.0:
+        raise ScenarioError(
+            f"{t.path('gain')}: gain * dt = {gain:g} * {dt:g} s = {gain * dt:g} >= 2 makes the "
+            f"explicit Euler step unstable (|1 - K dt| >= 1); lower the gain or dt"
+        )
+    return gain
 
 
 def load_scenario(path: str | FsPath) -> Scenario:
@@ -209,16 +243,21 @@ def load_scenario(path: str | FsPath) -> Scenario:
     try:
         raw = tomllib.loads(path.read_text())
     except FileNotFoundError:
-        raise ScenarioError(f"scenario file not found: {path}") from None
+        raise ScenarioError(f"{path}: scenario file not found") from None
     except IsADirectoryError:
-        raise ScenarioError(f"scenario path is a directory: {path}") from None
+        raise ScenarioError(f"{path}: is a directory, not a scenario file") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path.name}: not valid TOML ({exc})") from None
+        raise ScenarioError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
     except UnicodeDecodeError:
         raise ScenarioError(f"{path.name}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise ScenarioError(f"{path.name}: nested too deeply to read") from None
     except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
-    return build_scenario(raw, base_dir=path.parent, source=str(path))
+        raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror})") from None
+    try:
+        return build_scenario(raw, base_dir=path.parent, source=str(path))
+    except RecursionError:
+        raise ScenarioError(f"{path.name}: nested too deeply to read") from None
 
 
 def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
@@ -234,11 +273,12 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
     robot = _robot(top.raw("robot"), "robot", base_dir)
     n = robot.n
     dt = top.number("dt", 0.01, positive=True)
-    max_err = top.number("max_position_error", 0.0, minimum=0.0) * s or None
+    max_err = top.number("max_position_error", 0.0, minimum=0.0, scale=s) or None
 
     ini = top.table("initial", {})
     if ini.has("q") or ini.has("q_deg"):
         q0 = ini.angles("q", (n,))
+        _check_limits(q0, robot.lower, robot.upper, robot, ini.path("q"), "the robot's")
     else:
         q0 = np.array(robot.home)
     ini.done()
@@ -252,7 +292,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
     st.done()
     wps = pth.raw("waypoints", [])
     if not isinstance(wps, list):
-        raise ScenarioError("path.waypoints: must be an array of tables")
+        raise ScenarioError(f"path.waypoints: must be an array of tables, got {describe(wps)}")
     times, ps, Rs = [0.0], [p0], [R0]
     for k, w in enumerate(wps):
         wt = Table(w, f"path.waypoints[{k}]")
@@ -295,8 +335,8 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             tasks.append(
                 PositionTask(
                     path,
-                    t.array("weight", None, minimum=0.0) * w_len,
-                    t.number("gain", 0.0, minimum=0.0),
+                    t.array("weight", None, minimum=0.0, scale=w_len, unit=W_UNIT),
+                    _check_gain(t, t.number("gain", 0.0, minimum=0.0), dt),
                 )
             )
             t.done()
@@ -307,7 +347,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                 OrientationTask(
                     path,
                     t.array("weight", None, minimum=0.0),
-                    t.number("gain", 0.0, minimum=0.0),
+                    _check_gain(t, t.number("gain", 0.0, minimum=0.0), dt),
                     t.string("form", ("sin", "angle"), "sin"),
                 )
             )
@@ -319,39 +359,46 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             upper = t.angles("upper", (n,), np.array(robot.upper))
             weight = np.full(n, t.number("weight", minimum=0.0))
             if t.has("joints"):
-                js = t.raw("joints")
-                if (
-                    not isinstance(js, list)
-                    or not js
-                    or not all(
-                        isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= n for j in js
-                    )
-                ):
-                    raise ScenarioError(f"tasks.joint_limits.joints: must list joints 1..{n}")
+                js = t.integers("joints", 1, n)
                 mask = np.zeros(n, bool)
-                mask[np.array(js) - 1] = True
+                mask[np.array(js, dtype=int) - 1] = True
                 weight[~mask] = 0.0
             buf = t.angles("buffer", None, np.radians(10.0))
+            if buf.ndim > 1 or buf.size not in (1, n):
+                key = "buffer_deg" if t.has("buffer_deg") else "buffer"
+                raise ScenarioError(f"{t.path(key)}: must be a number or {n} numbers, "
+                                    f"got shape {buf.shape}")  # fmt: skip
             lower = np.where(np.isfinite(lower), lower, -1e9)
             upper = np.where(np.isfinite(upper), upper, 1e9)
-            tasks.append(
-                JointLimitTask(lower, upper, buf, weight, t.number("gain", 1.0, minimum=0.0))
-            )
+            on = weight > 0
+            _check_limits(q0, np.where(on, lower, -np.inf), np.where(on, upper, np.inf), robot,
+                          "initial.q", "tasks.joint_limits'")  # fmt: skip
+            gain = _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt)
+            tasks.append(JointLimitTask(lower, upper, buf, weight, gain))
             t.done()
         raw_obstacles = top.raw("obstacles", [])
         if not isinstance(raw_obstacles, list):
-            raise ScenarioError("obstacles: must be an array of tables ([[obstacles]])")
+            raise ScenarioError(
+                "obstacles: must be an array of tables ([[obstacles]]), got "
+                + describe(raw_obstacles)
+            )
         obstacles = [_obstacle(o, f"obstacles[{k}]", s) for k, o in enumerate(raw_obstacles)]
         if tk.has("obstacles"):
             t = tk.table("obstacles")
             where = t.where
             if not obstacles:
                 raise ScenarioError("tasks.obstacles: no [[obstacles]] are defined")
+            for k, ob in enumerate(obstacles):
+                if ob.soi_row[7] - ob.row[7] <= 0.0:
+                    raise ScenarioError(
+                        f"{_obstacle_label(k, ob)}.soi_margin: must be > 0 when obstacles are "
+                        f"avoided (an SOI no larger than the obstacle is reached only on contact)"
+                    )
             tasks.append(
                 ObstacleTask(
                     obstacles,
-                    t.number("weight", minimum=0.0) * w_len,
-                    t.number("gain", 1.0, minimum=0.0),
+                    t.number("weight", minimum=0.0, scale=w_len, unit=W_UNIT),
+                    _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt),
                     t.string("schedule", ("fixed", "smooth"), "fixed"),
                 )
             )
@@ -364,9 +411,9 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             where = t.where
             tasks.append(
                 SelfCollisionTask(
-                    t.number("margin", positive=True) * s,
-                    t.number("weight", minimum=0.0) * w_len,
-                    t.number("gain", 1.0, minimum=0.0),
+                    t.number("margin", positive=True, scale=s),
+                    t.number("weight", minimum=0.0, scale=w_len, unit=W_UNIT),
+                    _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt),
                     t.string("schedule", ("fixed", "smooth"), "smooth"),
                 )
             )
@@ -378,24 +425,26 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         if mode_d == "fixed":
             value = dm.array("value", None, 1.0, minimum=0.0)
             if value.ndim > 1 or value.size not in (1, n):
-                raise ScenarioError(f"damping.value: must be a number or {n} numbers")
+                raise ScenarioError(
+                    f"damping.value: must be a number or {n} numbers, got shape {value.shape}"
+                )
             damping = FixedDamping(value)
         else:
             damping = VariableDamping(
                 dm.number("gain", minimum=0.0),
                 dm.number("minimum", 0.0, minimum=0.0),
                 dm.number("maximum", 100.0, minimum=0.0),
-                dm.number("length", positive=True) * s if dm.has("length") else None,
+                dm.number("length", positive=True, scale=s) if dm.has("length") else None,
                 dm.string("bound", ("svd", "gerschgorin"), "svd"),
             )
         dm.done()
         book = top.raw("book", {})
         if not isinstance(book, dict):
-            raise ScenarioError("book: must be a table")
-        top.done()
+            raise ScenarioError(f"book: must be a table, got {describe(book)}")
         speed = top.raw("speed_limits", False)
         if not isinstance(speed, bool):
-            raise ScenarioError(f"speed_limits: must be true or false, got {speed!r}")
+            raise ScenarioError(f"speed_limits: must be true or false, got {describe(speed)}")
+        top.done()
         where = "tasks"
         controller = Controller(robot, tasks, damping, speed_limits=speed)
     except ScenarioError:

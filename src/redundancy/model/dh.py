@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validate import holds_bool
 from ..exceptions import ModelError
 
 
@@ -40,11 +41,14 @@ def trans(x: float, y: float, z: float) -> np.ndarray:
 
 def _transform(value, name: str) -> np.ndarray:
     try:
-        T = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
     except (TypeError, ValueError):
-        raise ModelError(f"{name} must be a 4x4 matrix of numbers") from None
+        raise ModelError(f"{name}: must be a 4x4 matrix of numbers") from None
+    if raw.dtype.kind not in "iuf" or holds_bool(value):
+        raise ModelError(f"{name}: must be a 4x4 matrix of numbers")
+    T = raw.astype(float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise ModelError(f"{name} must be a finite 4x4 matrix")
+        raise ModelError(f"{name}: must be a finite 4x4 matrix")
     return T
 
 
@@ -74,9 +78,9 @@ def dh_chain(
         try:
             raw = np.asarray(x)
         except (TypeError, ValueError):
-            raise ModelError(f"DH column {name!r} must be a list of numbers") from None
-        if raw.dtype.kind not in "iuf" or raw.ndim > 1:
-            raise ModelError(f"DH column {name!r} must be a list of numbers")
+            raise ModelError(f"{name}: DH column must be a list of numbers") from None
+        if raw.dtype.kind not in "iuf" or raw.ndim > 1 or holds_bool(x):
+            raise ModelError(f"{name}: DH column must be a list of numbers")
         return raw.astype(float).ravel()
 
     cols = [column(x, nm) for x, nm in ((a, "a"), (alpha, "alpha"), (d, "d"))]
@@ -84,11 +88,11 @@ def dh_chain(
     off = np.zeros(n) if offset is None else column(offset, "offset")
     for name, col in zip(("a", "alpha", "d", "offset"), [*cols, off], strict=True):
         if col.size != n:
-            raise ModelError(f"DH column {name!r} has {col.size} entries, expected {n}")
+            raise ModelError(f"{name}: DH column has {col.size} entries, expected {n}")
         if not np.all(np.isfinite(col)):
-            raise ModelError(f"DH column {name!r} has a non-finite entry")
+            raise ModelError(f"{name}: DH column has a non-finite entry")
     if n == 0:
-        raise ModelError("DH table has no joints")
+        raise ModelError("a: DH table has no joints")
     a_, al, d_ = cols
     base = np.eye(4) if base is None else _transform(base, "base")
     tip = np.eye(4) if tip is None else _transform(tip, "tip")
@@ -108,6 +112,8 @@ def dh_chain(
             P[i] = pre(i)
         P[n] = tip
     else:
-        raise ModelError(f"DH convention must be 'standard' or 'modified', got {convention!r}")
+        raise ModelError(
+            f"convention: must be 'standard' or 'modified', got {str(convention)[:40]!r}"
+        )
     axes = np.tile([0.0, 0.0, 1.0], (n, 1))
     return P, axes

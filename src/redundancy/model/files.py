@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import cut, describe
 from ..exceptions import ModelError
 
 KINDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
@@ -53,8 +54,12 @@ def load_robot_file(path: str | Path):
         raise
     except UnicodeDecodeError:
         raise ModelError(f"{Path(path).name}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise ModelError(f"{Path(path).name}: nested too deeply to read") from None
+    except IsADirectoryError:
+        raise ModelError(f"{path}: is a directory, not a robot file") from None
     except OSError as exc:
-        raise ModelError(f"cannot read robot file {path}: {exc.strerror}") from None
+        raise ModelError(f"{path}: cannot read the robot file ({exc.strerror})") from None
     except (TypeError, ValueError, KeyError, AttributeError, IndexError) as exc:
         # a value of the wrong type somewhere in the tables: say where we were
         raise ModelError(
@@ -70,14 +75,16 @@ def _load_robot_file(path: Path):
     try:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:
-        raise ModelError(f"robot file not found: {path}") from None
+        raise ModelError(f"{path}: robot file not found") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{path.name}: not valid TOML ({exc})") from None
+        raise ModelError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
     top = Table(data, "", ModelError)
     dh = top.table("dh")
     a_raw = dh.raw("a")
     if not isinstance(a_raw, list) or not a_raw:
-        raise ModelError("dh.a: must be a non-empty list of link lengths (m)")
+        raise ModelError(
+            f"dh.a: must be a non-empty list of link lengths (m), got {describe(a_raw)}"
+        )
     n = len(a_raw)
     a = dh.array("a", (n,))
     d = dh.array("d", (n,)) if dh.has("d") else dh.array("b", (n,))
@@ -96,12 +103,14 @@ def _load_robot_file(path: Path):
     rows = []
     bodies = top.raw("bodies", [])
     if not isinstance(bodies, list):
-        raise ModelError("bodies: must be an array of tables ([[bodies]])")
+        raise ModelError(
+            f"bodies: must be an array of tables ([[bodies]]), got {describe(bodies)}"
+        )
     for k, b in enumerate(bodies):
         bt = Table(b, f"bodies[{k}]", ModelError)
         link = bt.raw("link")
         if isinstance(link, bool) or not isinstance(link, int) or not 0 <= link <= n:
-            raise ModelError(f"bodies[{k}].link: must be a link index 0..{n}, got {link!r}")
+            raise ModelError(f"bodies[{k}].link: must be a link index 0..{n}, got {describe(link)}")
         kind = KINDS[bt.string("kind", tuple(KINDS))]
         if kind == 0:
             p0 = bt.array("center", (3,)) if bt.has("center") else bt.array("p0", (3,))
@@ -115,10 +124,12 @@ def _load_robot_file(path: Path):
     sp = top.table("self_pairs", {"auto": True})
     auto = sp.raw("auto", False)
     if not isinstance(auto, bool):
-        raise ModelError(f"self_pairs.auto: must be true or false, got {auto!r}")
+        raise ModelError(f"self_pairs.auto: must be true or false, got {describe(auto)}")
     skip = sp.raw("skip_links", 1)
     if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
-        raise ModelError(f"self_pairs.skip_links: must be a whole number >= 0, got {skip!r}")
+        raise ModelError(
+            f"self_pairs.skip_links: must be a whole number >= 0, got {describe(skip)}"
+        )
 
     def pair_list(key):
         v = sp.raw(key, [])
@@ -130,7 +141,11 @@ def _load_robot_file(path: Path):
             for p in v
         )
         if not ok:
-            raise ModelError(f"self_pairs.{key}: must be a list of [i, j] body indices 0..{m - 1}")
+            raise ModelError(f"self_pairs.{key}: must be a list of [i, j] body indices "
+                             f"0..{m - 1}, got {describe(v)}")  # fmt: skip
+        for k, p in enumerate(v):
+            if p[0] == p[1]:
+                raise ModelError(f"self_pairs.{key}[{k}]: pairs body {p[0]} with itself")
         return [tuple(sorted(p)) for p in v]
 
     drop, add = set(pair_list("exclude")), pair_list("include")
@@ -143,7 +158,7 @@ def _load_robot_file(path: Path):
     length = top.number("characteristic_length", 0.0, minimum=0.0)
     name = top.string("name", None, path.stem)
     description = top.string("description", None, "")
-    top.done()
+    top.done(TOP_KEYS)
     return Robot.from_dh(
         a, alpha, d, offset,
         convention=convention, lower=lower, upper=upper, velocity=velocity, home=home,
