@@ -104,8 +104,10 @@ class Table:
     def integers(self, key: str, lo: int, hi: int, default=...) -> list[int]:
         """A non-empty list of whole numbers in lo..hi (no booleans, no floats)."""
         v = self.raw(key, default)
-        ok = isinstance(v, list) and v and all(
-            isinstance(j, int) and not isinstance(j, bool) and lo <= j <= hi for j in v
+        ok = (
+            isinstance(v, list)
+            and v
+            and all(isinstance(j, int) and not isinstance(j, bool) and lo <= j <= hi for j in v)
         )
         if not ok:
             raise self.error(f"{self.path(key)}: must list whole numbers {lo}..{hi}, "

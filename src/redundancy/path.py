@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import as_array, as_rotation, as_scalar
+from ._validate import as_array, as_rotation, as_scalar, describe
 from .exceptions import InputError
 from .reference import pose as rpose
 
@@ -37,17 +37,17 @@ class Path:
     @classmethod
     def waypoints(cls, times, positions, rotations, mode: str = "linear") -> Path:
         """Interpolate through poses reached at ``times`` (s, increasing from the first)."""
-        if mode not in MODES:
-            raise InputError(f"path mode must be one of {MODES}, got {mode!r}")
+        if not isinstance(mode, str) or mode not in MODES:
+            raise InputError(f"path mode: must be one of {MODES}, got {describe(mode)}")
         ts = as_array(times, "times", (None,))
         if ts.size < 2 or np.any(np.diff(ts) <= 0):
-            raise InputError("times must hold at least two strictly increasing values")
+            raise InputError("times: must hold at least two strictly increasing values")
         ps = as_array(positions, "positions", (ts.size, 3))
         if isinstance(rotations, str) or not hasattr(rotations, "__len__"):
-            raise InputError("rotations must be a sequence of 3x3 rotation matrices")
+            raise InputError("rotations: must be a sequence of 3x3 rotation matrices")
         Rs = [as_rotation(R, f"rotations[{i}]") for i, R in enumerate(rotations)]
         if len(Rs) != ts.size:
-            raise InputError(f"rotations must hold {ts.size} matrices, got {len(Rs)}")
+            raise InputError(f"rotations: must hold {ts.size} matrices, got {len(Rs)}")
         rows = [
             rpose.segment_row(ts[i], ts[i + 1], ps[i], Rs[i], ps[i + 1], Rs[i + 1], mode)
             for i in range(ts.size - 1)
@@ -67,4 +67,4 @@ class Path:
 
     def __call__(self, t: float):
         """(p_d, R_d, v_d, omega_d) at time ``t`` (s): m, -, m/s, rad/s."""
-        return rpose.desired(self.segments, float(t))
+        return rpose.desired(self.segments, as_scalar(t, "t"))

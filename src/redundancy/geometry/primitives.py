@@ -46,7 +46,7 @@ def _rigid(T) -> tuple[np.ndarray, np.ndarray]:
     """Rotation and translation (m) of a 4x4 homogeneous rigid transform."""
     T = as_array(T, "T", (4, 4))
     if np.max(np.abs(T[3] - (0.0, 0.0, 0.0, 1.0))) > 1e-9:
-        raise InputError("T must be homogeneous (last row [0, 0, 0, 1])")
+        raise InputError("T: must be homogeneous (last row [0, 0, 0, 1])")
     return as_rotation(T[:3, :3], "T[:3, :3]"), T[:3, 3].copy()
 
 
@@ -172,6 +172,41 @@ class Cylinder(_Shape):
 
 
 Primitive = Sphere | Capsule | Cylinder
+
+
+def _surface_points(s: _Shape) -> np.ndarray:
+    """Points (m) on the surface of ``s``: the extreme points along 14 directions around each
+    end for spheres and capsules, 16 points on each rim for cylinders."""
+    if isinstance(s, Cylinder):
+        u = s.axis
+        a = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(u, a)
+        th = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        rim = s.radius * (np.cos(th)[:, None] * a + np.sin(th)[:, None] * b)
+        return np.vstack([s.p0 + rim, s.p1 + rim])
+    dirs = np.vstack([np.eye(3), -np.eye(3), np.array(np.meshgrid(*[[-1, 1]] * 3)).T.reshape(-1, 3)
+                      / np.sqrt(3)])  # fmt: skip
+    ends = [s.center] if isinstance(s, Sphere) else [s.p0, s.p1]
+    return np.vstack([e + s.radius * dirs for e in ends])
+
+
+def _encloses(soi: _Shape, shape: _Shape) -> bool:
+    """A necessary test that ``soi`` strictly encloses ``shape``: every sampled surface point
+    of ``shape`` lies inside ``soi`` by more than a rounding margin (an SOI equal to or
+    smaller than its obstacle fails)."""
+    from ..compiled.distance import prim_distance
+
+    pts = _surface_points(shape)
+    tol = 1e-9 * (1.0 + float(np.max(np.abs(pts))))
+    out = np.empty(10)
+    soi_row = soi.packed()
+    for p in pts:
+        if prim_distance(np.r_[SPHERE, p, p, 0.0], soi_row, out) >= -tol:
+            return False
+    return True
+
+
 _BY_KIND = {SPHERE: Sphere, CAPSULE: Capsule, CYLINDER: Cylinder}
 
 
@@ -183,7 +218,7 @@ def from_packed(row) -> Primitive:
     r = as_array(row, "row", (ROW_SIZE,))
     kind = r[0]
     if kind not in _BY_KIND:
-        raise InputError(f"row[0] (kind) must be 0 sphere, 1 capsule or 2 cylinder, got {kind}")
+        raise InputError(f"row[0] (kind): must be 0 sphere, 1 capsule or 2 cylinder, got {kind}")
     if kind == SPHERE:
         return Sphere(r[1:4], r[7])
     return _BY_KIND[int(kind)](r[1:4], r[4:7], r[7])
@@ -192,11 +227,11 @@ def from_packed(row) -> Primitive:
 def pack(shapes) -> np.ndarray:
     """Packed rows, float64 (m, 8), of a sequence of primitives (for the batch kernels)."""
     if isinstance(shapes, str | _Shape) or not hasattr(shapes, "__iter__"):
-        raise InputError(f"shapes must be a sequence of primitives, got {type(shapes).__name__}")
+        raise InputError(f"shapes: must be a sequence of primitives, got {type(shapes).__name__}")
     rows = []
     for i, s in enumerate(shapes):
         if not isinstance(s, _Shape):
-            raise InputError(f"shapes[{i}] must be a Sphere, Capsule or Cylinder, got "
+            raise InputError(f"shapes[{i}]: must be a Sphere, Capsule or Cylinder, got "
                              f"{type(s).__name__}")  # fmt: skip
         rows.append(s._row)
     return np.array(rows, dtype=np.float64).reshape(-1, ROW_SIZE)
@@ -217,16 +252,21 @@ class Obstacle:
 
     def __post_init__(self) -> None:
         if not isinstance(self.shape, _Shape):
-            raise InputError(f"Obstacle.shape must be a Sphere, Capsule or Cylinder, got "
+            raise InputError(f"Obstacle.shape: must be a Sphere, Capsule or Cylinder, got "
                              f"{type(self.shape).__name__}")  # fmt: skip
         m = as_scalar(self.soi_margin, "Obstacle.soi_margin", minimum=0.0)
         object.__setattr__(self, "soi_margin", m)
         if self.soi_shape is not None:
             if not isinstance(self.soi_shape, _Shape):
-                raise InputError(f"Obstacle.soi_shape must be a Sphere, Capsule or Cylinder, "
+                raise InputError(f"Obstacle.soi_shape: must be a Sphere, Capsule or Cylinder, "
                                  f"got {type(self.soi_shape).__name__}")  # fmt: skip
             if m != 0.0:
-                raise InputError("Obstacle: give soi_margin or soi_shape, not both")
+                raise InputError("Obstacle.soi_shape: give soi_margin or soi_shape, not both")
+            if not _encloses(self.soi_shape, self.shape):
+                raise InputError(
+                    "Obstacle.soi_shape: must enclose the obstacle with room to spare (a "
+                    "point of the obstacle's surface is not strictly inside its SOI)"
+                )
 
     @property
     def soi(self) -> Primitive:

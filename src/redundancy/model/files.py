@@ -103,9 +103,7 @@ def _load_robot_file(path: Path):
     rows = []
     bodies = top.raw("bodies", [])
     if not isinstance(bodies, list):
-        raise ModelError(
-            f"bodies: must be an array of tables ([[bodies]]), got {describe(bodies)}"
-        )
+        raise ModelError(f"bodies: must be an array of tables ([[bodies]]), got {describe(bodies)}")
     for k, b in enumerate(bodies):
         bt = Table(b, f"bodies[{k}]", ModelError)
         link = bt.raw("link")

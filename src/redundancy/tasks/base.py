@@ -93,13 +93,13 @@ class Task(Protocol):
 
 def weight_vector(value, name: str, size: int) -> np.ndarray:
     """A scalar or per-row weight as a non-negative vector of ``size``."""
-    from .._validate import as_array
+    from .._validate import as_array, describe
     from ..exceptions import InputError
 
     w = as_array(value, name)
     w = np.full(size, float(w)) if w.ndim == 0 else w
     if w.shape != (size,):
-        raise InputError(f"{name} must be a scalar or have shape ({size},), got {w.shape}")
+        raise InputError(f"{name}: must be a scalar or have shape ({size},), got {w.shape}")
     if np.any(w < 0):
-        raise InputError(f"{name} must be >= 0, got {w.tolist()}")
+        raise InputError(f"{name}: must be >= 0, got {describe(w.tolist())}")
     return w

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_array, as_scalar
+from .._validate import as_array, as_scalar, describe, holds_bool
 from ..exceptions import InputError
 from .base import Configuration, TaskTerms, weight_vector
 from .schedule import smoothstep
@@ -23,12 +23,15 @@ from .schedule import smoothstep
 
 def _limits(value, name: str) -> np.ndarray:
     """A vector of limits (rad): numbers, +-inf allowed, no NaN."""
-    raw = np.asarray(value)
-    if raw.dtype.kind not in "iuf" or raw.ndim != 1:
-        raise InputError(f"{name} must be a vector of numbers")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raw = np.asarray([None], dtype=object)
+    if raw.dtype.kind not in "iuf" or raw.ndim != 1 or holds_bool(value):
+        raise InputError(f"{name}: must be a vector of numbers, got {describe(value)}")
     arr = raw.astype(float)
     if np.isnan(arr).any():
-        raise InputError(f"{name} must not be NaN")
+        raise InputError(f"{name}: must not be NaN")
     return arr
 
 
@@ -54,15 +57,17 @@ class JointLimitTask:
         self.upper = _limits(self.upper, "joint-limit upper")
         n = self.lower.size
         if self.upper.shape != (n,):
-            raise InputError("joint limits lower and upper must be vectors of one length")
+            raise InputError("joint-limit upper: must have the length of lower")
         if np.any(self.lower >= self.upper):
-            raise InputError("joint limits need lower < upper for every joint")
+            raise InputError("joint-limit lower: must be < upper for every joint")
         buf = as_array(self.buffer, "joint-limit buffer")
         if buf.ndim > 1 or buf.size not in (1, n):
-            raise InputError(f"joint-limit buffer must be a scalar or have shape ({n},)")
+            raise InputError(
+                f"joint-limit buffer: must be a scalar or have shape ({n},), got {buf.shape}"
+            )
         self.buffer = np.broadcast_to(buf, (n,)).astype(float)
         if np.any(self.buffer <= 0):
-            raise InputError("joint-limit buffer must be > 0")
+            raise InputError("joint-limit buffer: must be > 0")
         self.weight = weight_vector(self.weight, "joint-limit weight", n)
         self.gain = as_scalar(self.gain, "joint-limit gain", minimum=0.0)
 
@@ -70,7 +75,9 @@ class JointLimitTask:
         """Rows e_i^T for the joints inside their buffer zone."""
         n = config.robot.n
         if self.lower.size != n:
-            raise InputError(f"joint limits have {self.lower.size} joints, the robot {n}")
+            raise InputError(
+                f"joint-limit lower: joint limits have {self.lower.size} joints, the robot {n}"
+            )
         rows, rates, weights, info = [], [], [], []
         for i in range(n):
             if self.weight[i] <= 0:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import as_scalar
+from .._validate import as_scalar, describe
 from ..exceptions import InputError
 from ..geometry import Capsule, Cylinder, Obstacle, Sphere, from_packed
 from ..motion import Static
@@ -67,7 +67,7 @@ class MovingObstacle:
             and callable(getattr(self.motion, "velocity", None))
         ):
             raise InputError(
-                f"obstacle motion must be a redundancy motion (Static, Linear, Waypoints, "
+                f"obstacle motion: must be a redundancy motion (Static, Linear, Waypoints, "
                 f"Periodic), got {type(self.motion).__name__}"
             )
         self.obstacle = ob
@@ -105,14 +105,27 @@ class ObstacleTask:
         if isinstance(self.obstacles, MovingObstacle):
             self.obstacles = [self.obstacles]
         if isinstance(self.obstacles, str) or not hasattr(self.obstacles, "__iter__"):
-            raise InputError("ObstacleTask.obstacles must be a list of MovingObstacle")
+            raise InputError(
+                "ObstacleTask.obstacles: must be a list of MovingObstacle, got "
+                + describe(self.obstacles)
+            )
         self.obstacles = [
             ob if isinstance(ob, MovingObstacle) else MovingObstacle(ob) for ob in self.obstacles
         ]
         self.weight = as_scalar(self.weight, "obstacle weight", minimum=0.0)
         self.gain = as_scalar(self.gain, "obstacle gain", minimum=0.0)
-        if self.schedule not in SCHEDULES:
-            raise InputError(f"obstacle schedule must be one of {SCHEDULES}")
+        if self.weight > 0.0:
+            for k, ob in enumerate(self.obstacles):
+                if not ob.soi_row[7] > ob.row[7] and ob.obstacle.soi_shape is None:
+                    label = f"obstacle {k}" + (f" ({ob.name[:40]!r})" if ob.name else "")
+                    raise InputError(
+                        f"{label}: its SOI must be larger than the obstacle (give soi_margin "
+                        f"> 0): avoidance would start only on contact"
+                    )
+        if not isinstance(self.schedule, str) or self.schedule not in SCHEDULES:
+            raise InputError(
+                f"obstacle schedule: must be one of {SCHEDULES}, got {describe(self.schedule)}"
+            )
 
     def terms(self, config: Configuration, t: float) -> TaskTerms:
         """One row per (arm body, obstacle) pair inside the SOI."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_scalar
+from .._validate import as_scalar, describe
 from ..compiled.pose import FORM_ANGLE, FORM_SIN
 from ..exceptions import InputError
 from ..path import Path
@@ -44,12 +44,14 @@ class OrientationTask:
     def __post_init__(self) -> None:
         if not isinstance(self.path, Path):
             raise InputError(
-                f"OrientationTask.path must be a redundancy.Path, got {type(self.path).__name__}"
+                f"OrientationTask.path: must be a redundancy.Path, got {type(self.path).__name__}"
             )
         self.weight = weight_vector(self.weight, "orientation weight", 3)
         self.gain = as_scalar(self.gain, "orientation gain", minimum=0.0)
         if not isinstance(self.form, str) or self.form not in FORMS:
-            raise InputError(f"orientation form must be one of {tuple(FORMS)}, got {self.form!r}")
+            raise InputError(
+                f"orientation form: must be one of {tuple(FORMS)}, got {describe(self.form)}"
+            )
 
     def error(self, config: Configuration, t: float) -> np.ndarray:
         """e_O (rad), world frame."""

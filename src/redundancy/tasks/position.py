@@ -37,7 +37,7 @@ class PositionTask:
     def __post_init__(self) -> None:
         if not isinstance(self.path, Path):
             raise InputError(
-                f"PositionTask.path must be a redundancy.Path, got {type(self.path).__name__}"
+                f"PositionTask.path: must be a redundancy.Path, got {type(self.path).__name__}"
             )
         self.weight = weight_vector(self.weight, "position weight", 3)
         self.gain = as_scalar(self.gain, "position gain", minimum=0.0)

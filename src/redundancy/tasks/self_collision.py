@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_scalar
+from .._validate import as_scalar, describe
 from ..exceptions import InputError
 from .base import Configuration, TaskTerms, row_distance
 from .schedule import SCHEDULES, smoothstep
@@ -41,8 +41,9 @@ class SelfCollisionTask:
         self.margin = as_scalar(self.margin, "self-collision margin", positive=True)
         self.weight = as_scalar(self.weight, "self-collision weight", minimum=0.0)
         self.gain = as_scalar(self.gain, "self-collision gain", minimum=0.0)
-        if self.schedule not in SCHEDULES:
-            raise InputError(f"self-collision schedule must be one of {SCHEDULES}")
+        if not isinstance(self.schedule, str) or self.schedule not in SCHEDULES:
+            raise InputError(f"self-collision schedule: must be one of {SCHEDULES}, got "
+                             f"{describe(self.schedule)}")  # fmt: skip
 
     def terms(self, config: Configuration, t: float) -> TaskTerms:
         """One row per self pair closer than the margin."""
