@@ -34,8 +34,7 @@ Z3 = [0.0, 0.0, 0.0]
 # Violations the audit found that are not fixed yet: these tests are expected to fail
 # (strict: a fix turns them into failures until the name is removed from this set).
 KNOWN_VIOLATIONS = {
-    'test_scenario_weight_overflowing_the_unit_conversion',
-    'test_urdf_body_override_nan_point',
+    'test_urdf_body_override_nan_point',  # in model/urdf.py (not this branch's to edit)
 }
 _REASONS: dict[str, str] = {}
 
@@ -468,15 +467,15 @@ A3 = [0.3, 0.3, 0.2]
 
 def test_robot_api_errors_already_correct(arm):
     for call, pattern in [
-        (lambda: arm.fk([0.0] * 6), r"^q must have shape \(7,\)"),
-        (lambda: arm.fk([[0.0] * 7]), r"^q must have shape \(7,\)"),
-        (lambda: arm.jacobian([np.nan] * 7), r"^q must be finite"),
-        (lambda: arm.fk({"q": 1}), r"^q must be numeric"),
-        (lambda: arm.point_jacobian(arm.home, 8, Z3), r"^link must be in 0\.\.7"),
-        (lambda: arm.point_jacobian(arm.home, 1, [0, 0]), r"^point must have shape"),
-        (lambda: arm.bodies_world([0.0] * 3), r"^q must have shape"),
-        (lambda: rd.Robot.from_dh(A3, [0.0], Z3), r"'alpha' has 1 entries"),
-        (lambda: rd.Robot.from_dh(A3, Z3, [0, np.nan, 0]), r"'d' has a non-finite"),
+        (lambda: arm.fk([0.0] * 6), r"^q: must have shape \(7,\)"),
+        (lambda: arm.fk([[0.0] * 7]), r"^q: must have shape \(7,\)"),
+        (lambda: arm.jacobian([np.nan] * 7), r"^q: must be finite"),
+        (lambda: arm.fk({"q": 1}), r"^q: must be numeric"),
+        (lambda: arm.point_jacobian(arm.home, 8, Z3), r"^link: must be in 0\.\.7"),
+        (lambda: arm.point_jacobian(arm.home, 1, [0, 0]), r"^point: must have shape"),
+        (lambda: arm.bodies_world([0.0] * 3), r"^q: must have shape"),
+        (lambda: rd.Robot.from_dh(A3, [0.0], Z3), r"^alpha: DH column has 1 entries"),
+        (lambda: rd.Robot.from_dh(A3, Z3, [0, np.nan, 0]), r"^d: DH column has a non-finite"),
         (lambda: rd.Robot.from_dh(A3, Z3, Z3, lower=[1] * 3, upper=[0] * 3), r"lower limit"),
         (lambda: rd.robots.load("r2d2"), r"^unknown robot 'r2d2'"),
     ]:
@@ -523,14 +522,14 @@ def test_from_dh_bad_arguments(label, kw, pattern):
        "'1' are silently accepted")
 @pytest.mark.parametrize("link", ["x", None, float("nan"), 1.5, "1"])
 def test_point_jacobian_bad_link(arm, link):
-    check(lambda: arm.point_jacobian(arm.home, link, Z3), r"^link ", rd.InputError)
+    check(lambda: arm.point_jacobian(arm.home, link, Z3), r"^link: ", rd.InputError)
 
 
 @xfail("_validate.as_array casts with np.asarray(dtype=float64): strings, booleans and complex "
        "numbers are silently taken as joint angles (every array argument of the API)")
 @pytest.mark.parametrize("q", [["0"] * 7, [True] * 7, np.ones(7) * 1j], ids=["str", "bool", "c"])
 def test_fk_rejects_non_real_q(arm, q):
-    check(lambda: arm.fk(q), r"^q ", rd.InputError)
+    check(lambda: arm.fk(q), r"^q: ", rd.InputError)
 
 
 @xfail("robots.load calls name.endswith unchecked: AttributeError for a non-string")
@@ -550,31 +549,31 @@ def test_path_and_task_errors_already_correct(arm, pose):
     p, R = pose
     path = rd.Path.hold(p, R)
     for call, pattern in [
-        (lambda: rd.Path.linear(p, R, p, R, 0.0), r"^duration must be > 0"),
-        (lambda: rd.Path.linear(p, R, p, R, float("nan")), r"^duration must be finite"),
-        (lambda: rd.Path.linear(p, R, [np.nan, 0, 0], R, 1.0), r"^positions must be finite"),
-        (lambda: rd.Path.linear(p, R, p, 2 * np.eye(3), 1.0), r"^rotations\[1\] is not a rot"),
-        (lambda: rd.Path.waypoints([1, 0], [p, p], [R, R]), r"^times must hold"),
-        (lambda: rd.PositionTask(path, [1, np.nan, 1]), r"^position weight must be finite"),
-        (lambda: rd.PositionTask(path, [1, -1, 1]), r"^position weight must be >= 0"),
-        (lambda: rd.PositionTask(path, 1.0, "1"), r"^position gain must be a number"),
-        (lambda: rd.OrientationTask(path, 1.0, 1.0, "cos"), r"^orientation form must be"),
+        (lambda: rd.Path.linear(p, R, p, R, 0.0), r"^duration: must be > 0"),
+        (lambda: rd.Path.linear(p, R, p, R, float("nan")), r"^duration: must be finite"),
+        (lambda: rd.Path.linear(p, R, [np.nan, 0, 0], R, 1.0), r"^positions: must be finite"),
+        (lambda: rd.Path.linear(p, R, p, 2 * np.eye(3), 1.0), r"^rotations\[1\]: not a rot"),
+        (lambda: rd.Path.waypoints([1, 0], [p, p], [R, R]), r"^times: must hold"),
+        (lambda: rd.PositionTask(path, [1, np.nan, 1]), r"^position weight: must be finite"),
+        (lambda: rd.PositionTask(path, [1, -1, 1]), r"^position weight: must be >= 0"),
+        (lambda: rd.PositionTask(path, 1.0, "1"), r"^position gain: must be a number"),
+        (lambda: rd.OrientationTask(path, 1.0, 1.0, "cos"), r"^orientation form: must be"),
         (lambda: rd.JointLimitTask(arm.lower, arm.upper, 0.1, [1] * 6 + [np.nan]),
-         r"^joint-limit weight must be finite"),
-        (lambda: rd.JointLimitTask(arm.upper, arm.lower, 0.1, 1.0), r"lower < upper"),
-        (lambda: rd.SelfCollisionTask(0.0), r"^self-collision margin must be > 0"),
-        (lambda: rd.ObstacleTask([], -1.0), r"^obstacle weight must be >= 0"),
+         r"^joint-limit weight: must be finite"),
+        (lambda: rd.JointLimitTask(arm.upper, arm.lower, 0.1, 1.0), r"lower: must be < upper"),
+        (lambda: rd.SelfCollisionTask(0.0), r"^self-collision margin: must be > 0"),
+        (lambda: rd.ObstacleTask([], -1.0), r"^obstacle weight: must be >= 0"),
         (lambda: rd.FixedDamping([1.0, -1.0]), r"^damping value must be >= 0"),
         (lambda: rd.VariableDamping(1.0, 10.0, 5.0), r"^damping maximum must be >="),
-        (lambda: rd.Linear([0, 0, np.nan]), r"^velocity must be finite"),
-        (lambda: rd.Waypoints([0, 1], [[0, 0, 0]]), r"^waypoint points must have shape"),
-        (lambda: rd.Periodic([1, 0, 0], 1, "x"), r"^phase must be a number"),
-        (lambda: rd.geometry.Sphere([0, 0, 0], -0.1), r"^Sphere\.radius must be >= 0"),
-        (lambda: rd.geometry.Capsule([0, 0, 0], [np.nan, 0, 0], 0.1), r"^Capsule\.p1 must be"),
+        (lambda: rd.Linear([0, 0, np.nan]), r"^velocity: must be finite"),
+        (lambda: rd.Waypoints([0, 1], [[0, 0, 0]]), r"^waypoint points: must have shape"),
+        (lambda: rd.Periodic([1, 0, 0], 1, "x"), r"^phase: must be a number"),
+        (lambda: rd.geometry.Sphere([0, 0, 0], -0.1), r"^Sphere\.radius: must be >= 0"),
+        (lambda: rd.geometry.Capsule([0, 0, 0], [np.nan, 0, 0], 0.1), r"^Capsule\.p1: must be"),
         (lambda: rd.geometry.distance(np.zeros(8), rd.geometry.Sphere([0, 0, 0], 1)),
          r"^distance: a must be"),
         (lambda: rd.geometry.from_packed([3, 0, 0, 0, 0, 0, 0, 1]), r"^row\[0\] \(kind\)"),
-        (lambda: rd.MovingObstacle([0, 0, 0]), r"^obstacle shape: row must have shape"),
+        (lambda: rd.MovingObstacle([0, 0, 0]), r"^obstacle shape: row: must have shape"),
     ]:
         check(call, pattern, rd.InputError)
 
@@ -638,10 +637,11 @@ def test_obstacle_task_obstacles_none(arm):
 
 
 def test_obstacle_task_takes_one_obstacle_or_bare_primitives(arm):
-    """A single MovingObstacle, or plain primitives (standing obstacles), are accepted."""
-    ball = rd.MovingObstacle(rd.geometry.Sphere([0.3, 0.4, 0.5], 0.07))
-    for value in (ball, [rd.geometry.Sphere([0.3, 0.4, 0.5], 0.07)]):
-        task = rd.ObstacleTask(value, 1e4)
+    """A single MovingObstacle, or plain primitives (standing obstacles, measured only: their
+    SOI is the obstacle itself), are accepted."""
+    ball = rd.MovingObstacle(rd.geometry.Sphere([0.3, 0.4, 0.5], 0.07), soi_margin=0.03)
+    for value, weight in ((ball, 1e4), ([rd.geometry.Sphere([0.3, 0.4, 0.5], 0.07)], 0.0)):
+        task = rd.ObstacleTask(value, weight)
         assert len(task.obstacles) == 1 and isinstance(task.obstacles[0], rd.MovingObstacle)
 
 
@@ -661,21 +661,21 @@ def test_pack_not_a_sequence():
 def test_controller_errors_already_correct(arm, ctrl):
     jl3 = rd.JointLimitTask([-1.0] * 3, [1.0] * 3, 0.1, 1.0)
     for call, error, pattern in [
-        (lambda: ctrl.step([0.0] * 6, 0.0), rd.InputError, r"^q must have shape \(7,\)"),
-        (lambda: ctrl.step(np.zeros(8), 0.0), rd.InputError, r"^q must have shape \(7,\)"),
-        (lambda: ctrl.step("x", 0.0), rd.InputError, r"^q must be numeric"),
+        (lambda: ctrl.step([0.0] * 6, 0.0), rd.InputError, r"^q: must have shape \(7,\)"),
+        (lambda: ctrl.step(np.zeros(8), 0.0), rd.InputError, r"^q: must have shape \(7,\)"),
+        (lambda: ctrl.step("x", 0.0), rd.InputError, r"^q: must be numeric"),
         (lambda: ctrl.step(np.full(7, np.nan), 0.0), rd.DivergenceError, r"q holds a NaN"),
         (lambda: ctrl.move_obstacle(1, np.zeros(3), np.zeros(3)), rd.InputError,
          r"^obstacle index must be in 0\.\.0"),
         (lambda: ctrl.move_obstacle(0, np.array([np.nan, 0, 0]), np.zeros(3)), rd.InputError,
-         r"^position must be finite"),
+         r"^position: must be finite"),
         (lambda: ctrl.move_obstacle(0, np.zeros(2), np.zeros(3)), rd.InputError,
-         r"^position must have shape"),
-        (lambda: ctrl.set_obstacle(0, velocity=[0, 0]), rd.InputError, r"^velocity must have"),
+         r"^position: must have shape"),
+        (lambda: ctrl.set_obstacle(0, velocity=[0, 0]), rd.InputError, r"^velocity: must have"),
         (lambda: ctrl.set_obstacle(0, soi=[0, np.nan, 0, 0, 0, 0, 0, 1]), rd.InputError,
-         r"^soi must be finite"),
-        (lambda: ctrl.update_obstacles(np.nan), rd.InputError, r"^t must be finite"),
-        (lambda: ctrl.set_target([0, 0], np.eye(3)), rd.InputError, r"^position must have"),
+         r"^soi: must be finite"),
+        (lambda: ctrl.update_obstacles(np.nan), rd.InputError, r"^t: must be finite"),
+        (lambda: ctrl.set_target([0, 0], np.eye(3)), rd.InputError, r"^position: must have"),
         (lambda: rd.Controller(arm, ["position"]), rd.InputError, r"cannot run str"),
         (lambda: rd.Controller(arm, [], "fixed"), rd.InputError, r"^unknown damping str"),
         (lambda: rd.Controller(arm, [jl3]), rd.InputError, r"joint limits have 3 joints"),
@@ -702,13 +702,13 @@ def test_fixed_damping_wrong_length(arm, value):
 @xfail("Controller.step skips validation for float64 ndarrays: a 2-D q reaches the numba "
        "kernel and raises a multi-line numba TypingError")
 def test_step_2d_float64_q(ctrl):
-    check(lambda: ctrl.step(np.zeros((1, 7)), 0.0), r"^q must have shape \(7,\)", rd.InputError)
+    check(lambda: ctrl.step(np.zeros((1, 7)), 0.0), r"^q: must have shape \(7,\)", rd.InputError)
 
 
 @xfail("Controller.step does float(t) unchecked: None / an array are TypeErrors, '0' accepted")
 @pytest.mark.parametrize("t", [None, np.array([0.0]), "0"], ids=["None", "array", "str"])
 def test_step_bad_time(ctrl, arm, t):
-    check(lambda: ctrl.step(arm.home, t), r"^t ", rd.InputError)
+    check(lambda: ctrl.step(arm.home, t), r"^t: ", rd.InputError)
 
 
 @xfail("Controller.move_obstacle: a 2-D float64 position reaches the numba kernel (multi-line "
@@ -749,7 +749,7 @@ def test_controller_set_path_not_a_path(ctrl):
 @pytest.mark.parametrize("case", ["joint limits of 3 joints", "q a string"])
 def test_numpy_solve_bad_inputs(arm, case):
     if case == "q a string":
-        check(lambda: rd.Configuration(arm, "x"), r"^q ", rd.InputError)
+        check(lambda: rd.Configuration(arm, "x"), r"^q: ", rd.InputError)
     else:
         jl = rd.JointLimitTask([-1.0] * 3, [1.0] * 3, 0.1, 1.0)
         check(lambda: rd.solve(rd.Configuration(arm, arm.home), [jl], rd.FixedDamping(1.0)),
@@ -757,10 +757,10 @@ def test_numpy_solve_bad_inputs(arm, case):
 
 
 def test_simulate_errors_already_correct(ctrl, arm):
-    for kw, pattern in [(dict(q0=arm.home[:3]), r"^q0 must have shape"),
-                        (dict(duration=0.0), r"^duration must be > 0"),
-                        (dict(duration="1"), r"^duration must be a number"),
-                        (dict(dt=-0.01), r"^dt must be > 0")]:
+    for kw, pattern in [(dict(q0=arm.home[:3]), r"^q0: must have shape"),
+                        (dict(duration=0.0), r"^duration: must be > 0"),
+                        (dict(duration="1"), r"^duration: must be a number"),
+                        (dict(dt=-0.01), r"^dt: must be > 0")]:
         args = dict(q0=arm.home, duration=0.05, dt=0.01)
         args.update(kw)
         check(lambda a=args: rd.simulate(ctrl, a["q0"], a["duration"], a["dt"]), pattern,

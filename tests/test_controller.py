@@ -129,7 +129,7 @@ def test_step_reuses_buffers_and_does_not_allocate():
 
 def test_bad_inputs_to_controller():
     robot = rd.robots.panda()
-    with pytest.raises(rd.InputError, match="q must have shape"):
+    with pytest.raises(rd.InputError, match="q: must have shape"):
         rd.Controller(robot, []).step(np.zeros(3))
     with pytest.raises(rd.DivergenceError, match="NaN"):
         rd.Controller(robot, []).step(np.full(7, np.nan))
@@ -137,7 +137,7 @@ def test_bad_inputs_to_controller():
     p = rd.Path.hold(T[:3, 3], T[:3, :3])
     with pytest.raises(rd.InputError, match="at most one PositionTask"):
         rd.Controller(robot, [rd.PositionTask(p), rd.PositionTask(p)])
-    with pytest.raises(rd.InputError, match="position weight must be >= 0"):
+    with pytest.raises(rd.InputError, match="position weight: must be >= 0"):
         rd.PositionTask(p, -1.0)
     with pytest.raises(rd.InputError, match="share one Path"):
         rd.Controller(
@@ -171,9 +171,9 @@ def test_move_obstacle_matches_set_obstacle_and_checks_input():
     assert np.allclose(a.step(robot.home), b.step(robot.home), atol=1e-15)
     with pytest.raises(rd.InputError, match="obstacle index"):
         a.move_obstacle(3, p, v)
-    with pytest.raises(rd.InputError, match="position must be finite"):
+    with pytest.raises(rd.InputError, match="position: must be finite"):
         a.move_obstacle(0, np.array([np.nan, 0, 0]), v)
-    with pytest.raises(rd.InputError, match=r"velocity must have shape \(3,\)"):
+    with pytest.raises(rd.InputError, match=r"velocity: must have shape \(3,\)"):
         a.move_obstacle(0, p, [1.0, 2.0])
 
 

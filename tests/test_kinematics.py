@@ -160,7 +160,7 @@ def test_from_dh_errors(kwargs, match):
 
 def test_bad_q_is_one_line_error():
     robot = rd.robots.panda()
-    with pytest.raises(rd.InputError, match=r"q must have shape \(7,\)"):
+    with pytest.raises(rd.InputError, match=r"q: must have shape \(7,\)"):
         robot.fk(np.zeros(6))
     with pytest.raises(rd.InputError, match="finite"):
         robot.jacobian([0, 0, 0, np.nan, 0, 0, 0])

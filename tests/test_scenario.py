@@ -100,12 +100,12 @@ CASES = [
     (
         "task weight shape",
         _set(["tasks", "position", "weight"], [1.0, 2.0]),
-        r"^tasks\.position: position weight must be a scalar or have shape \(3,\)",
+        r"^tasks\.position: position weight: must be a scalar or have shape \(3,\)",
     ),
     (
         "joint index",
         _set(["tasks", "joint_limits"], {"joints": [9], "weight": 1.0}),
-        r"^tasks\.joint_limits\.joints: must list joints 1\.\.7",
+        r"^tasks\.joint_limits\.joints: must list whole numbers 1\.\.7",
     ),
 ]
 
