@@ -305,6 +305,19 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         ps.append(p)
         Rs.append(R)
     pth.done()
+    reach = float(
+        np.sum(np.linalg.norm(np.diff(robot.frames(robot.home)[:, :3, 3], axis=0), axis=1))
+    )
+    base = robot.frames(robot.home)[0, :3, 3]
+    for k, p in enumerate(ps):
+        off = np.abs(p - base)  # the max first: a huge coordinate must not overflow the norm
+        if off.max() > reach or np.linalg.norm(off) > reach:
+            field_name = "path.start" if k == 0 else f"path.waypoints[{k - 1}]"
+            far = f"{np.linalg.norm(off):.3f}" if off.max() < 1e100 else f"{off.max():.3g}"
+            raise ScenarioError(
+                f"{field_name}.position: out of reach ({far}"
+                f" m from the base, the arm reaches at most {reach:.3f} m)"
+            )
     path = Path.hold(p0, R0) if len(times) == 1 else Path.waypoints(times, ps, Rs, mode)
     duration = (
         top.number("duration", path.duration if len(times) > 1 else None, positive=True)
@@ -313,17 +326,6 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
     )
     if duration is None:
         raise ScenarioError("duration: missing (needed when the path has no waypoints)")
-    reach = float(
-        np.sum(np.linalg.norm(np.diff(robot.frames(robot.home)[:, :3, 3], axis=0), axis=1))
-    )
-    base = robot.frames(robot.home)[0, :3, 3]
-    for k, p in enumerate(ps):
-        if np.linalg.norm(p - base) > reach:
-            field_name = "path.start" if k == 0 else f"path.waypoints[{k - 1}]"
-            raise ScenarioError(
-                f"{field_name}.position: out of reach ({np.linalg.norm(p - base):.3f}"
-                f" m from the base, the arm reaches at most {reach:.3f} m)"
-            )
 
     tasks = []
     tk = top.table("tasks", {})

@@ -19,6 +19,8 @@ import numpy as np
 from .._validate import holds_bool
 from ..exceptions import ModelError
 
+MAX_LENGTH = 1e6  # m: no arm's link is a thousand kilometres; beyond it frames overflow
+
 
 def rot_x(a: float) -> np.ndarray:
     """4x4 rotation about x by ``a`` (rad)."""
@@ -49,6 +51,10 @@ def _transform(value, name: str) -> np.ndarray:
     T = raw.astype(float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)):
         raise ModelError(f"{name}: must be a finite 4x4 matrix")
+    if np.max(np.abs(T[:3, :3])) > 1.0 + 1e-6:  # checked before R R^T can overflow
+        raise ModelError(f"{name}: must be a rigid transform (rotation entries in [-1, 1])")
+    if np.max(np.abs(T[:3, 3])) >= MAX_LENGTH:
+        raise ModelError(f"{name}: translation must be below {MAX_LENGTH:g} m")
     return T
 
 
@@ -93,6 +99,10 @@ def dh_chain(
             raise ModelError(f"{name}: DH column has a non-finite entry")
     if n == 0:
         raise ModelError("a: DH table has no joints")
+    for name, col in (("a", cols[0]), ("d", cols[2])):
+        if np.max(np.abs(col)) >= MAX_LENGTH:
+            raise ModelError(f"{name}: DH lengths must be below {MAX_LENGTH:g} m, got "
+                             f"{np.max(np.abs(col)):g}")  # fmt: skip
     a_, al, d_ = cols
     base = np.eye(4) if base is None else _transform(base, "base")
     tip = np.eye(4) if tip is None else _transform(tip, "tip")

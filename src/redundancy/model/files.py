@@ -69,15 +69,21 @@ def load_robot_file(path: str | Path):
 
 
 def _load_robot_file(path: Path):
-    from .._table import Table
-    from ..robot import Robot
-
     try:
         data = tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise ModelError(f"{path}: robot file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
+    return build_robot(data, path.stem)
+
+
+def build_robot(data: dict, name: str = "robot"):
+    """Build a :class:`~redundancy.Robot` from an already parsed robot file (``name`` is the
+    default of its ``name`` key); same checks and errors as :func:`load_robot_file`."""
+    from .._table import Table
+    from ..robot import Robot
+
     top = Table(data, "", ModelError)
     dh = top.table("dh")
     a_raw = dh.raw("a")
@@ -154,7 +160,7 @@ def _load_robot_file(path: Path):
     base = top.array("base", (4, 4)) if top.has("base") else None
     tip = top.array("tip", (4, 4)) if top.has("tip") else None
     length = top.number("characteristic_length", 0.0, minimum=0.0)
-    name = top.string("name", None, path.stem)
+    name = top.string("name", None, name)
     description = top.string("description", None, "")
     top.done(TOP_KEYS)
     return Robot.from_dh(
