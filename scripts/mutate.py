@@ -1,0 +1,196 @@
+"""Mutation run: apply realistic one-line bugs one at a time and check that a test notices.
+
+    python scripts/mutate.py                 # every mutant
+    python scripts/mutate.py --only euler_step jla_upper_sign
+    python scripts/mutate.py --list
+
+Each mutant is one edit (file, the line as it is, the bug), with the test files that should
+kill it (a short list per mutant, to stay fast). For each: write the bug, clear numba's
+cache (it does not notice edits in kernels inlined from other modules), run those tests,
+restore the file, clear the cache again. Killed = the tests fail. The original file is
+restored in a ``finally`` (also on Ctrl-C or SIGTERM), and the run refuses to start on a
+tree whose mutated files have uncommitted changes. On demand only, not in CI: each mutant
+recompiles the kernels (tens of seconds). Last result: docs/testing.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SRC = ROOT / "src" / "redundancy"
+
+
+@dataclass(frozen=True)
+class Mutant:
+    name: str
+    file: str  # relative to src/redundancy
+    old: str  # the whole line, as it is in the file (stripped of its newline)
+    new: str
+    tests: tuple[str, ...]
+    why: str = ""
+
+
+M = "tests/test_mutants.py"
+S = "tests/test_strict_inputs.py"
+MUTANTS = [
+    # --- the eight gaps of issue 14, and the 'sin' form of the twin test
+    Mutant("jla_upper_sign", "compiled/step.py",
+           "            depth = hi - beta - qi  # negative: push down",
+           "            depth = qi - (hi - beta)  # negative: push down", (M,),
+           "JLA pushes a joint into its upper limit (compiled step)"),
+    Mutant("jla_normalisation", "compiled/step.py",
+           "        w = wj * smoothstep(abs(depth) / beta)",
+           "        w = wj * smoothstep(abs(depth))", (M,),
+           "JLA weight schedule without the division by the buffer width"),
+    Mutant("damping_reversed", "damping.py",
+           "        self.value = v",
+           "        self.value = v[::-1]", (M, "tests/test_controller.py"),
+           "per-joint fixed damping in reverse order (both twins see it)"),
+    Mutant("damping_no_floor", "compiled/step.py",
+           "            wv_scalar = prm[L.P_DMIN]",
+           "            wv_scalar = wv_scalar", (M,),
+           "variable damping without its floor `minimum` (compiled)"),
+    Mutant("path_boundary", "compiled/pose.py",
+           "    while k < K - 1 and t >= path[k, SEG_T1]:",
+           "    while k < K - 1 and t > path[k, SEG_T1]:", (M,),
+           "compiled path lookup at a segment boundary"),
+    Mutant("euler_step", "simulation.py",
+           "            q += h * qd",
+           "            q += (T / steps) * qd", (M,),
+           "Euler with T/steps instead of dt"),
+    Mutant("capsule_negative_radius", "geometry/primitives.py",
+           '        object.__setattr__(self, "radius", as_scalar(self.radius, "Capsule.radius", '
+           "minimum=0.0))",
+           '        object.__setattr__(self, "radius", as_scalar(self.radius, "Capsule.radius"))',
+           (S,), "a negative Capsule radius accepted"),
+    Mutant("sigma_min_column", "simulation.py",
+           "            row[j + 8] = d[L.D_SMIN]",
+           "            row[j + 8] = d[L.D_SMIN + 1]", (M,),
+           "the sigma_min log column filled from the neighbouring diagnostic"),
+    Mutant("orientation_sin_form", "compiled/pose.py",
+           "        e[1] = vy",
+           "        e[1] = -vy", (M,),
+           "a sign error in the default e_O = k sin(phi) form only (compiled)"),
+    # --- ours
+    Mutant("jla_upper_sign_numpy", "tasks/joint_limits.py",
+           "                depth = self.upper[i] - self.buffer[i] - qi",
+           "                depth = qi - (self.upper[i] - self.buffer[i])", (M,),
+           "the same sign flip in the numpy twin"),
+    Mutant("damping_no_floor_numpy", "damping.py",
+           "        return max(w, self.minimum)",
+           "        return w", (M,),
+           "the floor dropped in the numpy twin"),
+    Mutant("bools_in_arrays", "_table.py",
+           '        if raw.dtype.kind not in "iuf" or holds_bool(v):',
+           '        if raw.dtype.kind not in "iuf":', (S, "tests/test_fuzz.py"),
+           "booleans inside TOML arrays taken as 1.0 / 0.0"),
+    Mutant("gain_dt_boundary", "scenario.py",
+           "    if gain * dt >= 2.0:",
+           "    if gain * dt > 2.0:", (M, S),
+           "K dt = 2 (no decay at all) accepted"),
+    Mutant("mm_weight_conversion", "scenario.py",
+           "    w_len = 1.0 / (s * s)  # per-length^2 weights to SI",
+           "    w_len = 1.0 / s  # per-length^2 weights to SI", (M,),
+           "per-mm^2 weights converted with 1e3 instead of 1e6"),
+    Mutant("soi_equal_accepted", "geometry/primitives.py",
+           "        if prim_distance(np.r_[SPHERE, p, p, 0.0], soi_row, out) >= -tol:",
+           "        if prim_distance(np.r_[SPHERE, p, p, 0.0], soi_row, out) > tol:", (S,),
+           "an explicit SOI equal to its obstacle accepted"),
+]  # fmt: skip
+
+
+def clear_numba_cache() -> None:
+    for p in SRC.rglob("__pycache__/*"):
+        if p.suffix in (".nbi", ".nbc"):
+            p.unlink(missing_ok=True)
+
+
+def _dirty(files: list[Path]) -> list[str]:
+    out = subprocess.run(["git", "status", "--porcelain", "--", *map(str, files)], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    return out.splitlines()
+
+
+def _apply(m: Mutant) -> tuple[Path, str]:
+    path = SRC / m.file
+    text = path.read_text()
+    lines = text.split("\n")
+    hits = [i for i, ln in enumerate(lines) if ln == m.old]
+    if len(hits) != 1:
+        raise SystemExit(f"{m.name}: the line is in {m.file} {len(hits)} times, not once "
+                         f"(re-point the mutant): {m.old.strip()!r}")  # fmt: skip
+    lines[hits[0]] = m.new
+    path.write_text("\n".join(lines))
+    return path, text
+
+
+def run_one(m: Mutant, timeout: float) -> tuple[str, float]:
+    path, original = _apply(m)
+    t0 = time.perf_counter()
+    try:
+        clear_numba_cache()
+        env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *m.tests]
+        try:
+            r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
+                               timeout=timeout)  # fmt: skip
+            status = "survived" if r.returncode == 0 else "killed"
+            if r.returncode not in (0, 1):
+                status += f" (pytest exit {r.returncode})"
+        except subprocess.TimeoutExpired:
+            status = "killed (timeout)"
+    finally:
+        path.write_text(original)
+        clear_numba_cache()
+    return status, time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="*", help="mutant names")
+    ap.add_argument("--list", action="store_true")
+    ap.add_argument("--timeout", type=float, default=900.0, help="per mutant (s)")
+    args = ap.parse_args(argv)
+    chosen = [m for m in MUTANTS if not args.only or m.name in args.only]
+    if args.list:
+        for m in chosen:
+            print(f"{m.name:26s} {m.file:24s} {' '.join(m.tests)}")
+        return 0
+    files = sorted({SRC / m.file for m in chosen})
+    if _dirty(files):
+        print("refusing to run: uncommitted changes in " + ", ".join(_dirty(files)))
+        return 2
+
+    def _term(signum, frame):  # SIGTERM/SIGHUP: unwind through the finally blocks
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _term)
+    signal.signal(signal.SIGHUP, _term)
+    results = []
+    try:
+        for m in chosen:
+            status, secs = run_one(m, args.timeout)
+            results.append((m, status, secs))
+            print(f"{m.name:26s} {status:10s} {secs:6.0f} s  {m.why}", flush=True)
+    except KeyboardInterrupt:
+        print("interrupted: files restored", file=sys.stderr)
+        return 130
+    finally:
+        left = _dirty(files)
+        if left:
+            print("WARNING: tree left dirty: " + ", ".join(left), file=sys.stderr)
+    killed = sum(s.startswith("killed") for _, s, _ in results)
+    print(f"{killed}/{len(results)} killed")
+    return 0 if killed == len(results) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
