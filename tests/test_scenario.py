@@ -65,7 +65,7 @@ CASES = [
     (
         "not a rotation",
         _set(["path", "start", "rotation"], [[1, 0, 0], [0, 1, 0], [0, 0, 2]]),
-        r"path\.start\.rotation is not a rotation matrix",
+        r"path\.start\.rotation: not a rotation matrix",
     ),
     ("unknown robot", _set(["robot"], "r2d2"), r"^robot: unknown robot 'r2d2'"),
     ("unknown choice", _set(["damping", "mode"], "magic"), r"^damping\.mode: must be one of"),
@@ -100,12 +100,12 @@ CASES = [
     (
         "task weight shape",
         _set(["tasks", "position", "weight"], [1.0, 2.0]),
-        r"^tasks\.position: position weight must be a scalar or have shape \(3,\)",
+        r"^tasks\.position: position weight: must be a scalar or have shape \(3,\)",
     ),
     (
         "joint index",
         _set(["tasks", "joint_limits"], {"joints": [9], "weight": 1.0}),
-        r"^tasks\.joint_limits\.joints: must list joints 1\.\.7",
+        r"^tasks\.joint_limits\.joints: must list whole numbers 1\.\.7",
     ),
 ]
 
