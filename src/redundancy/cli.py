@@ -1,28 +1,66 @@
-"""The ``redundancy`` command line: ``run``, ``reproduce``, ``view``.
+"""The ``redundancy`` command line: ``run``, ``verify``, ``reproduce``, ``view``.
 
-User mistakes (a bad scenario, a missing file) print one line ``error: ...`` and exit 2; a
-run that stops early or penetrates an obstacle exits 1; success exits 0.
+Exit codes (docs/scenarios.md): 0 success; 1 a run that stopped early (diverged, target out
+of reach), penetrated an obstacle or itself, or that ``verify`` finds wrong; 2 a user
+mistake or a system failure (bad scenario, missing file, full disk, out of memory), printed
+as one line ``error: <field>: <problem>``; 128 + the signal number when SIGINT (130),
+SIGTERM (143) or SIGHUP (129) stopped it (the log is kept and marked).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from .exceptions import RedundancyError
+from .outputs import signals
+
+#: Longest error message printed (characters); longer ones are cut and say so.
+MAX_MESSAGE = 200
+
+
+def _cut(text: str, limit: int = MAX_MESSAGE) -> str:
+    """One line, at most ``limit`` characters (plus a note of how long it was)."""
+    text = " ".join(str(text).split())
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _err(text: str) -> None:
+    print(f"error: {_cut(text)}", file=sys.stderr)
+
+
+def _limit_warnings(summary: dict) -> None:
+    for p in summary.get("joint_limit_passes", []):
+        print(
+            f"warning: joint {p['joint']} ({p['name']}) passed its {p['side']} limit "
+            f"({p['limit_rad']:.4f} rad) by {p['by_deg']:.2f} deg ({p['by_rad']:.4f} rad)",
+            file=sys.stderr,
+        )
 
 
 def _run(args) -> int:
-    from .outputs.artifacts import write_run
+    from .outputs.artifacts import prepare_dir, run_logged, write_run
     from .scenario import load_scenario
 
     sc = load_scenario(args.scenario)
-    result = sc.run(progress=not args.quiet)
-    summary = write_run(result, sc, args.out, replay=not args.no_replay, video=args.video)
-    print(
-        f"{sc.name}: {len(result)} steps, max |e_P| {summary['max_ep_norm_m'] * 1000:.3f} mm, "
-        f"max |e_O| {summary['max_eo_norm_rad']:.4f} rad -> {args.out}"
+    out = prepare_dir(args.out)
+    result = run_logged(sc, out, progress=not args.quiet)
+    if result.write_error is not None:
+        e = result.write_error
+        _err(f"{e.filename}: {e.strerror or e}; the log is incomplete after {result.steps} steps")
+        return 2
+    summary = write_run(
+        result, sc, out, replay=not args.no_replay, video=args.video, log_written=True
     )
+    print(
+        f"{sc.name}: {result.steps} steps, max |e_P| "
+        f"{(summary['max_ep_norm_m'] or 0.0) * 1000:.3f} mm, "
+        f"max |e_O| {summary['max_eo_norm_rad'] or 0.0:.4f} rad -> {args.out}"
+    )
+    _limit_warnings(summary)
     code = 0
     if summary["penetration"]:
         print(
@@ -32,8 +70,22 @@ def _run(args) -> int:
         code = 1
     if not result.completed:
         print(f"stopped: {result.stop_reason}", file=sys.stderr)
-        code = 1
+        code = 128 + signals.first() if signals.first() else 1
+    if args.verify:
+        code = max(code, _verify_dir(out))
     return code
+
+
+def _verify_dir(run_dir) -> int:
+    from .verify import verify
+
+    report = verify(run_dir)
+    print(report["line"])
+    return 0 if report["ok"] else 1
+
+
+def _verify(args) -> int:
+    return _verify_dir(args.run_dir)
 
 
 def _reproduce(args) -> int:
@@ -55,8 +107,18 @@ def _view(args) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("redundancy")
+    except PackageNotFoundError:  # (run from a source tree)
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="redundancy", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"redundancy {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run one scenario file")
     r.add_argument("scenario", help="scenario TOML file (see docs/scenarios.md)")
@@ -64,7 +126,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--video", action="store_true", help="also write replay.mp4 (or .gif)")
     r.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--verify", action="store_true", help="then check it (redundancy verify)")
     r.set_defaults(func=_run)
+    c = sub.add_parser("verify", help="re-check a finished run with pinocchio and coal")
+    c.add_argument("run_dir", help="a directory written by 'redundancy run'")
+    c.set_defaults(func=_verify)
     f = sub.add_parser("reproduce", help="reproduce the book's figures")
     f.add_argument("--out", default="figures", help="output directory (default: figures)")
     f.add_argument("--only", action="append", help="a figure id (e.g. 3.13); repeatable")
@@ -78,23 +144,40 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _dispatch(args) -> int:
+    """Run the command; every failure becomes one ``error:`` line and an exit code."""
     try:
         return args.func(args)
+    except KeyboardInterrupt as exc:  # signals.Interrupted, or Ctrl-C before the handler
+        name = getattr(exc, "name", "SIGINT")
+        _err(f"interrupted: {name}; files written so far are complete or marked")
+        return getattr(exc, "exit_code", 130)
     except RedundancyError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+        _err(str(exc))
+    except RecursionError:
+        _err("input: nested too deeply (RecursionError); flatten the file's tables")
+    except MemoryError:
+        _err("memory: out of memory (MemoryError); shorten the run or free memory")
     except OSError as exc:  # an output directory that cannot be made, a port in use...
-        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
-        return 2
-    except OverflowError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        where = getattr(exc, "filename", None)
+        _err(f"{where or 'system'}: {exc.strerror or exc}")
+    except (OverflowError, UnicodeError) as exc:
+        _err(f"input: {exc}")
+    return 2
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    with signals.handled(), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code = _dispatch(args)
+    if code in (0, 1):  # an error line stands alone; otherwise report what numpy noticed
+        seen = dict.fromkeys(
+            f"{w.message}" for w in caught if issubclass(w.category, RuntimeWarning)
+        )
+        for msg in list(seen)[:5]:
+            print(f"warning: {_cut(msg)}", file=sys.stderr)
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,12 +3,25 @@
     q_{k+1} = q_k + dt q_dot(q_k, t_k)       (explicit Euler, dt = 10 ms in the book)
 
 The simulator drives the same compiled :class:`~redundancy.Controller` a robot would run.
-A run that is interrupted (Ctrl-C) or diverges (non-finite rates, a tracked target that
-runs out of reach) keeps every step logged so far and says where and why it stopped.
+
+Memory is bounded for any duration: the steps are gathered in chunks of :data:`LOG_CHUNK`
+rows, each handed to an optional log sink (``redundancy run`` streams them to ``log.csv``,
+see :class:`redundancy.outputs.log.LogWriter`), and the returned :class:`SimResult` keeps
+every step of runs up to :data:`MAX_SAMPLES` steps, and every ``stride``-th step (plus the
+last) of longer ones; min/max of every column over *all* steps are in ``SimResult.stats``.
+
+A run that is interrupted (Ctrl-C, SIGTERM, SIGHUP under the CLI) or diverges keeps every
+step logged so far and says where and why it stopped. Divergence (see :func:`divergence`):
+non-finite rates; a joint rate above :data:`RATE_FACTOR` x the robot's speed limit
+``robot.velocity`` (or above :data:`RATE_BOUND` rad/s for a joint without one); or a
+tracking error that grows without bound (more than doubles in each of
+:data:`GROWTH_WINDOWS` consecutive windows of :data:`GROWTH_WINDOW` s while above
+:data:`GROWTH_FLOOR`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,20 +31,41 @@ from .compiled import layout as L
 from .controller import Controller
 from .exceptions import DivergenceError, InputError
 
+#: Steps a :class:`SimResult` keeps in full (about 2 kB each for a 7-joint arm with a few
+#: obstacles); a longer run keeps every stride-th step and the last one.
+MAX_SAMPLES = 100_000
+#: Rows gathered before they are handed to the log sink (and the log file is written).
+LOG_CHUNK = 1000
+#: Most steps one run may take.
+MAX_STEPS = 1_000_000_000
+#: A joint rate above RATE_FACTOR x its speed limit (rad/s) is a diverged run.
+RATE_FACTOR = 100.0
+#: ... and above RATE_BOUND rad/s (about 160 turns per second) for a joint without a limit.
+RATE_BOUND = 1e3
+#: Tracking-error growth test: window length (s), windows in a row, error floor (m or rad).
+GROWTH_WINDOW = 0.1
+GROWTH_WINDOWS = 5
+GROWTH_FLOOR = 1e-3
+
 
 @dataclass
 class SimResult:
     """The log of a run.
 
     Attributes:
-        columns: name -> array over the steps taken (see :data:`LOG_COLUMNS`).
-        frames: (T, n+1, 4, 4) world frames at each logged step (m).
-        obstacles, obstacle_soi: (T, o, 8) world obstacle rows per step.
+        columns: name -> array over the kept steps (see :func:`log_names`).
+        frames: (T, n+1, 4, 4) world frames at each kept step (m).
+        obstacles, obstacle_soi: (T, o, 8) world obstacle rows per kept step.
         desired: (T, 3) desired end-effector positions (m).
         critical: (T, c, 7) active critical-point pairs [pa, pb, h] (NaN rows when unused).
-        active: per step, a ';'-joined list of the active constraints.
+        active: per kept step, a ';'-joined list of the active constraints.
         completed: True when the run reached its end time.
         stop_reason: why it stopped early ('' when completed).
+        steps: steps taken (rows of the full log); ``len(result)`` is the kept ones.
+        stride: 1 when every step is kept, else the kept steps are 0, stride, 2 stride, ...
+            and the last one.
+        stats: ``{"min": {name: value}, "max": {...}}`` over every step taken (NaN ignored).
+        write_error: the OSError of a log sink that failed (the run stopped there), or None.
     """
 
     columns: dict
@@ -43,6 +77,14 @@ class SimResult:
     active: list = field(default_factory=list)
     completed: bool = True
     stop_reason: str = ""
+    steps: int = -1
+    stride: int = 1
+    stats: dict = field(default_factory=dict)
+    write_error: OSError | None = None
+
+    def __post_init__(self) -> None:
+        if self.steps < 0:
+            self.steps = len(self)
 
     @property
     def t(self) -> np.ndarray:
@@ -52,7 +94,8 @@ class SimResult:
         return len(self.columns["t"])
 
 
-def _names(n: int) -> list[str]:
+def log_names(n: int) -> list[str]:
+    """The numeric columns of a run's log, in order, for an arm of ``n`` joints."""
     return (
         ["t"]
         + [f"q{i + 1}" for i in range(n)]
@@ -85,6 +128,203 @@ def _names(n: int) -> list[str]:
     )
 
 
+_names = log_names  # (old private name)
+
+# diagnostics copied into each row after t, q, q_dot: (first diag index, count)
+_DIAG_SLICES = (
+    (L.D_P, 3),
+    (L.D_EPN, 1),
+    (L.D_EON, 1),
+    (L.D_COND, 1),
+    (L.D_WV, 1),
+    (L.D_CONDS, 1),
+    (L.D_SMIN, 1),
+    (L.D_EP, 3),
+    (L.D_EO, 3),
+    (L.D_PD, 3),
+    (L.D_DOBS, 1),
+    (L.D_DSELF, 1),
+    (L.D_QDN, 1),
+    (L.D_NACT, 1),
+    (L.D_PEN, 1),
+)
+
+
+def rate_bounds(velocity: np.ndarray) -> np.ndarray:
+    """Per-joint |q_dot| (rad/s) above which a run has diverged (see the module docstring)."""
+    v = np.asarray(velocity, float)
+    return np.where(np.isfinite(v) & (v > 0), RATE_FACTOR * v, RATE_BOUND)
+
+
+class _Growth:
+    """The tracking-error growth test: an error that more than doubles in each of
+    GROWTH_WINDOWS consecutive windows, while above GROWTH_FLOOR, grows without bound."""
+
+    def __init__(self, dt: float) -> None:
+        self.every = max(1, int(round(GROWTH_WINDOW / dt)))
+        self.window = self.every * dt
+        self.ref = np.full(2, np.nan)
+        self.runs = np.zeros(2, dtype=int)
+
+    def check(self, k: int, err: np.ndarray) -> int:
+        """Feed step ``k``'s (|e_P|, |e_O|); the index of a diverging one, else -1."""
+        if k % self.every:
+            return -1
+        grew = (err > 2.0 * self.ref) & (err > GROWTH_FLOOR)
+        self.runs = np.where(grew, self.runs + 1, 0)
+        self.ref = err.copy()
+        hit = np.flatnonzero(self.runs >= GROWTH_WINDOWS)
+        return int(hit[0]) if hit.size else -1
+
+
+def divergence(qd: np.ndarray, bounds: np.ndarray, t: float) -> str:
+    """The reason a step's rates ``qd`` (rad/s) mean divergence, or ''."""
+    if not np.all(np.isfinite(qd)):
+        return f"diverged: non-finite joint rates at t={t:.3f} s"
+    over = np.abs(qd) / bounds
+    i = int(np.argmax(over))
+    if over[i] > 1.0:
+        return (
+            f"diverged at t={t:.3f} s: |qd{i + 1}| = {abs(qd[i]):.3g} rad/s exceeds the "
+            f"bound {bounds[i]:.3g} rad/s"
+        )
+    return ""
+
+
+class _Recorder:
+    """Rows of a run: a chunk buffer for the log sink, the kept samples, running stats."""
+
+    def __init__(self, controller: Controller, steps: int, max_samples: int, sink) -> None:
+        n = controller.robot.n
+        self.n = n
+        self.names = log_names(n)
+        self.sink = sink
+        self.stride = max(1, math.ceil(steps / max_samples))
+        cap = math.ceil(steps / self.stride) + 1
+        o = controller.obst.shape[0]
+        cmax = controller.crit.shape[0]
+        self.o = o
+        self.chunk = np.full((LOG_CHUNK, len(self.names)), np.nan)
+        self.chunk_active: list[str] = []
+        self.data = np.full((cap, len(self.names)), np.nan)
+        self.frames = np.full((cap, n + 1, 4, 4), np.nan)
+        self.obst = np.zeros((cap, o, 8))
+        self.soi = np.zeros((cap, o, 8))
+        self.crit = np.full((cap, cmax, 7), np.nan)
+        self.active: list[str] = []
+        self.kept = 0  # samples in data[:kept]
+        self.last = -1  # the step stored in the last kept sample
+        self.taken = 0  # steps recorded
+        self.written = 0  # steps handed to the sink
+        self.lo = np.full(len(self.names), np.nan)
+        self.hi = np.full(len(self.names), np.nan)
+
+    def record(self, k: int, t: float, q, qd, controller: Controller) -> None:
+        """Step k's row; committed (counted) only once complete."""
+        n = self.n
+        row = self.chunk[k - self.written]
+        row[0] = t
+        row[1 : 1 + n] = q
+        row[1 + n : 1 + 2 * n] = qd
+        d = controller.diag
+        j = 1 + 2 * n
+        for start, count in _DIAG_SLICES:
+            row[j : j + count] = d[start : start + count]
+            j += count
+        tags, crit_rows = [], []
+        for con in controller.active():
+            if con.kind == "joint":
+                tags.append(f"joint{con.i + 1}")
+            else:
+                tags.append(f"{con.kind}:{con.i}-{con.j}")
+                crit_rows.append((con.pa, con.pb, con.h))
+        tag = ";".join(tags)
+        # a step between kept ones goes to the next free slot, overwritten by the next kept
+        # step: so the run's last step is always kept (see result())
+        self._keep(self.kept, row, tag, crit_rows, controller)
+        self.chunk_active.append(tag)
+        self.last = k
+        self.kept += 1 if k % self.stride == 0 else 0
+        self.taken = k + 1  # committed
+        if self.taken - self.written == LOG_CHUNK:
+            self.flush()
+
+    def _keep(self, i: int, row, tag: str, crit_rows, controller: Controller) -> None:
+        self.data[i] = row
+        self.frames[i] = controller.frames  # computed by the step itself
+        if self.o:
+            self.obst[i] = controller.obst[:, L.O_REAL : L.O_REAL + 8]
+            self.soi[i] = controller.obst[:, L.O_SOI : L.O_SOI + 8]
+        self.crit[i] = np.nan
+        for c, (pa, pb, h) in enumerate(crit_rows):
+            self.crit[i, c, :3], self.crit[i, c, 3:6], self.crit[i, c, 6] = pa, pb, h
+        if i < len(self.active):
+            self.active[i] = tag
+        else:
+            self.active.append(tag)
+
+    def flush(self) -> None:
+        """Hand the rows gathered since the last flush to the sink; update the stats."""
+        m = self.taken - self.written
+        if m <= 0:
+            return
+        block = self.chunk[:m]
+        self.lo = np.fmin(self.lo, np.fmin.reduce(block, axis=0))
+        self.hi = np.fmax(self.hi, np.fmax.reduce(block, axis=0))
+        active, self.chunk_active = self.chunk_active[:m], []
+        self.written = self.taken  # before the write: a signal raised after it never repeats it
+        if self.sink is not None:
+            self.sink.write(block, active)
+
+    def result(self, stop: str, write_error) -> SimResult:
+        # the last sample slot holds the last step when it is not a kept one
+        k = self.kept + (1 if self.taken and self.last % self.stride else 0)
+        names = self.names
+        cols = {name: self.data[:k, i].copy() for i, name in enumerate(names)}
+        i = names.index("pdx")
+        stats = {
+            "min": {nm: float(v) for nm, v in zip(names, self.lo, strict=True)},
+            "max": {nm: float(v) for nm, v in zip(names, self.hi, strict=True)},
+        }
+        return SimResult(
+            columns=cols,
+            frames=self.frames[:k],
+            obstacles=self.obst[:k],
+            obstacle_soi=self.soi[:k],
+            desired=self.data[:k, i : i + 3].copy(),
+            critical=self.crit[:k],
+            active=self.active[:k],
+            completed=stop == "",
+            stop_reason=stop,
+            steps=self.taken,
+            stride=self.stride,
+            stats=stats,
+            write_error=write_error,
+        )
+
+
+def _checked(controller, q0, duration, dt, max_position_error, max_samples):
+    if not isinstance(controller, Controller):
+        raise InputError(
+            f"simulate needs a controller (redundancy.Controller), got {type(controller).__name__}"
+        )
+    q = as_array(q0, "q0", (controller.robot.n,)).copy()
+    T = as_scalar(duration, "duration", positive=True)
+    h = as_scalar(dt, "dt", positive=True)
+    if h > T:
+        raise InputError(f"dt ({h} s) must not exceed the duration ({T} s)")
+    steps = int(round(T / h)) + 1
+    if steps > MAX_STEPS:
+        raise InputError(
+            f"duration / dt = {steps - 1:.3g} steps: more than the {MAX_STEPS:.0e} a run may take"
+        )
+    if max_position_error is not None:
+        max_position_error = as_scalar(max_position_error, "max_position_error", positive=True)
+    if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
+        raise InputError(f"max_samples must be an integer >= 1, got {max_samples!r}")
+    return q, h, steps, max_position_error
+
+
 def simulate(
     controller: Controller,
     q0,
@@ -93,6 +333,8 @@ def simulate(
     *,
     max_position_error: float | None = None,
     progress: bool = False,
+    log=None,
+    max_samples: int = MAX_SAMPLES,
 ) -> SimResult:
     """Run ``controller`` from ``q0`` (rad) for ``duration`` s with step ``dt`` s.
 
@@ -100,47 +342,27 @@ def simulate(
         max_position_error: stop with 'target out of reach' when |e_P| exceeds it (m);
             None never stops on the error.
         progress: show a progress bar (tqdm) when the run takes longer than about 1 s.
+        log: a sink for the rows as the run goes (e.g.
+            :class:`redundancy.outputs.log.LogWriter`): ``start(names)``, then
+            ``write(rows, active)`` every :data:`LOG_CHUNK` steps, then ``finish(reason)``
+            ('' when the run completed). An OSError from it stops the run
+            (``SimResult.write_error``).
+        max_samples: steps the result keeps in full (see :data:`MAX_SAMPLES`).
     """
-    if not isinstance(controller, Controller):
-        raise InputError(
-            f"simulate needs a controller (redundancy.Controller), got {type(controller).__name__}"
-        )
-    robot = controller.robot
-    n = robot.n
-    q = as_array(q0, "q0", (n,)).copy()
-    T = as_scalar(duration, "duration", positive=True)
-    h = as_scalar(dt, "dt", positive=True)
-    if h > T:
-        raise InputError(f"dt ({h} s) must not exceed the duration ({T} s)")
-    steps = int(round(T / h)) + 1
-    if steps > 10_000_000:
-        raise InputError(f"duration / dt = {steps - 1} steps: more than the 1e7 a run may take")
-    if max_position_error is not None:
-        max_position_error = as_scalar(max_position_error, "max_position_error", positive=True)
-    names = _names(n)
-    data = np.full((steps, len(names)), np.nan)
-    o = controller.obst.shape[0]
-    frames = np.full((steps, n + 1, 4, 4), np.nan)
-    obst = np.zeros((steps, o, 8))
-    soi = np.zeros((steps, o, 8))
-    cmax = controller.crit.shape[0]
-    crit = np.full((steps, cmax, 7), np.nan)
-    active: list[str] = []
+    q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
+    bounds = rate_bounds(controller.robot.velocity)
+    growth = _Growth(h)
+    rec = _Recorder(controller, steps, max_samples, log)
     bar = None
-    if progress:
-        from tqdm import tqdm
-
-        try:  # compile (or load) the kernel first, so the bar's rate means something
-            controller.update_obstacles(0.0)
-            controller.step(q, 0.0)
-        except DivergenceError:
-            pass  # reported by the loop below
-
-        bar = tqdm(total=steps, unit="step", delay=1.0, leave=False)
     stop = ""
+    write_error = None
     k = 0
     d = controller.diag
     try:
+        if log is not None:
+            log.start(rec.names)
+        if progress:
+            bar = _progress_bar(controller, q, steps)
         for k in range(steps):
             t = k * h
             controller.update_obstacles(t)
@@ -149,68 +371,76 @@ def simulate(
             except DivergenceError as exc:
                 stop = str(exc)
                 break
-            frames[k] = controller.frames  # computed by the step itself
-            row = data[k]
-            row[0] = t
-            row[1 : 1 + n] = q
-            row[1 + n : 1 + 2 * n] = qd
-            j = 1 + 2 * n
-            row[j : j + 3] = d[L.D_P : L.D_P + 3]
-            row[j + 3] = d[L.D_EPN]
-            row[j + 4] = d[L.D_EON]
-            row[j + 5] = d[L.D_COND]
-            row[j + 6] = d[L.D_WV]
-            row[j + 7] = d[L.D_CONDS]
-            row[j + 8] = d[L.D_SMIN]
-            row[j + 9 : j + 12] = d[L.D_EP : L.D_EP + 3]
-            row[j + 12 : j + 15] = d[L.D_EO : L.D_EO + 3]
-            row[j + 15 : j + 18] = d[L.D_PD : L.D_PD + 3]
-            row[j + 18] = d[L.D_DOBS]
-            row[j + 19] = d[L.D_DSELF]
-            row[j + 20] = d[L.D_QDN]
-            row[j + 21] = d[L.D_NACT]
-            row[j + 22] = d[L.D_PEN]
-            if o:
-                obst[k] = controller.obst[:, L.O_REAL : L.O_REAL + 8]
-                soi[k] = controller.obst[:, L.O_SOI : L.O_SOI + 8]
-            tags = []
-            for c, con in enumerate(controller.active()):
-                if con.kind == "joint":
-                    tags.append(f"joint{con.i + 1}")
-                else:
-                    tags.append(f"{con.kind}:{con.i}-{con.j}")
-                    crit[k, c, :3], crit[k, c, 3:6], crit[k, c, 6] = con.pa, con.pb, con.h
-            active.append(";".join(tags))
-            if max_position_error is not None and d[L.D_EPN] > max_position_error:
-                stop = (
-                    f"target out of reach at t={t:.3f} s: position error "
-                    f"{d[L.D_EPN]:.3f} m > {max_position_error} m"
-                )
-                k += 1
-                break
-            if not np.all(np.isfinite(qd)):
-                stop = f"non-finite joint rates at t={t:.3f} s"
-                k += 1
+            rec.record(k, t, q, qd, controller)
+            stop = _stop_reason(qd, bounds, t, d, max_err, growth, k)
+            if stop:
                 break
             q += h * qd
             if bar is not None:
                 bar.update(1)
-        else:
-            k = steps
-    except KeyboardInterrupt:
-        stop = f"interrupted (Ctrl-C) at t={k * h:.3f} s"
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "name", "SIGINT")
+        name = "Ctrl-C" if name == "SIGINT" else name
+        stop = f"interrupted ({name}) at t={rec.taken * h:.3f} s"
+    except OSError as exc:
+        write_error, stop = exc, f"cannot write {exc.filename}: {exc.strerror or exc}"
     finally:
         if bar is not None:
             bar.close()
-    cols = {name: data[:k, i].copy() for i, name in enumerate(names)}
-    return SimResult(
-        columns=cols,
-        frames=frames[:k],
-        obstacles=obst[:k],
-        obstacle_soi=soi[:k],
-        desired=data[:k, names.index("pdx") : names.index("pdx") + 3].copy(),
-        critical=crit[:k],
-        active=active[:k],
-        completed=stop == "",
-        stop_reason=stop,
-    )
+    write_error = _finish(rec, log, stop, write_error)
+    if write_error is not None and not stop:
+        stop = f"cannot write {write_error.filename}: {write_error.strerror or write_error}"
+    return rec.result(stop, write_error)
+
+
+def _progress_bar(controller: Controller, q, steps: int):
+    from tqdm import tqdm
+
+    try:  # compile (or load) the kernel first, so the bar's rate means something
+        controller.update_obstacles(0.0)
+        controller.step(q, 0.0)
+    except DivergenceError:
+        pass  # reported by the loop
+    return tqdm(total=steps, unit="step", delay=1.0, leave=False)
+
+
+def _stop_reason(qd, bounds, t: float, d, max_err, growth: _Growth, k: int) -> str:
+    """Why the run stops after step k (its row is logged), or ''."""
+    if max_err is not None and d[L.D_EPN] > max_err:
+        return (
+            f"target out of reach at t={t:.3f} s: position error "
+            f"{d[L.D_EPN]:.3f} m > {max_err} m"
+        )
+    why = divergence(qd, bounds, t)
+    if why:
+        return why
+    i = growth.check(k, np.array([d[L.D_EPN], d[L.D_EON]]))
+    if i >= 0:
+        what = ("position error |e_P|", "orientation error |e_O|")[i]
+        return (
+            f"diverged at t={t:.3f} s: the {what} more than doubled in each of "
+            f"{GROWTH_WINDOWS} windows of {growth.window:.3g} s"
+        )
+    return ""
+
+
+def _finish(rec: _Recorder, log, stop: str, write_error):
+    """Flush the last rows and end the log with its marker; the first write error."""
+    from contextlib import suppress
+
+    if write_error is None:
+        try:
+            rec.flush()
+        except OSError as exc:
+            write_error = exc
+            stop = stop or f"cannot write {exc.filename}: {exc.strerror or exc}"
+        except KeyboardInterrupt:  # (a signal in the middle of the flush: not logged)
+            pass
+    if log is not None:
+        with suppress(OSError):  # the log then has no end marker: it reads as incomplete
+            if write_error is None:
+                log.finish(stop)
+            else:
+                log.finish(f"cannot write {write_error.filename}: "
+                           f"{write_error.strerror or write_error}")
+    return write_error

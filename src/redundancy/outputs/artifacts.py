@@ -1,14 +1,68 @@
-"""Everything ``redundancy run`` writes for one run: log, summary, plots, replay, video."""
+"""Everything ``redundancy run`` writes for one run.
+
+In order: ``log.csv`` (streamed while the run goes, see :mod:`redundancy.outputs.log`),
+``summary.json``, ``scene.json`` and ``trace.npz`` (what ``redundancy verify`` needs to
+rebuild the run from the directory alone, docs/verify.md), the plots, ``replay.html`` (and
+``replay.mp4``/``.gif``). Every file but the log is written under a temporary name and
+renamed, and a held signal (a second Ctrl-C) is acted on between two files only.
+"""
 
 from __future__ import annotations
 
+import io
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from .log import run_summary, write_log, write_summary
-from .plots import plot_run
+from ..compiled import layout as L
+from . import signals
+from .log import LogWriter, atomic_write, run_summary, write_log, write_summary
+
+#: Files a run writes (removed before a new run into the same directory, so that a stopped
+#: run never leaves the previous run's summary beside its own log).
+RUN_FILES = (
+    "log.csv",
+    "summary.json",
+    "scene.json",
+    "trace.npz",
+    "verify.json",
+    "replay.html",
+    "replay.mp4",
+    "replay.gif",
+)
+
+
+def prepare_dir(out_dir) -> Path:
+    """Create ``out_dir`` and remove the files of an earlier run in it."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in RUN_FILES:
+        (out / name).unlink(missing_ok=True)
+    return out
+
+
+def run_logged(scenario, out_dir, *, progress: bool = False):
+    """Simulate ``scenario`` while streaming its log to ``out_dir/log.csv``."""
+    from ..simulation import simulate
+
+    writer = LogWriter(Path(out_dir) / "log.csv")
+    try:
+        return simulate(
+            scenario.controller,
+            scenario.q0,
+            scenario.duration,
+            scenario.dt,
+            max_position_error=scenario.max_position_error,
+            progress=progress,
+            log=writer,
+        )
+    finally:
+        if not writer.finished and writer.failed is None and writer.fd is not None:
+            try:  # interrupted before the loop took over: still say so in the file
+                writer.finish("interrupted before the first step")
+            except OSError:
+                pass
 
 
 def replay_data(result, robot, title: str = ""):
@@ -29,25 +83,129 @@ def replay_data(result, robot, title: str = ""):
     )
 
 
-def write_run(result, scenario, out_dir, *, replay: bool = True, video: bool = False) -> dict:
-    """Write log.csv, summary.json, plots, replay.html (and replay.mp4/gif) into out_dir."""
+def _motion(m) -> dict:
+    from ..motion import Linear, Periodic, Static, Waypoints
+
+    if isinstance(m, Static):
+        return {"type": "static"}
+    if isinstance(m, Linear):
+        return {
+            "type": "linear",
+            "velocity": m.velocity_mps.tolist(),
+            "t_start": float(m.t_start),
+            "t_stop": None if not np.isfinite(m.t_stop) else float(m.t_stop),
+        }
+    if isinstance(m, Waypoints):
+        return {"type": "waypoints", "times": m.times.tolist(), "points": m.points.tolist()}
+    if isinstance(m, Periodic):
+        return {
+            "type": "periodic",
+            "amplitude": m.amplitude.tolist(),
+            "period": float(m.period),
+            "phase": float(m.phase),
+        }
+    return {"type": "unknown", "class": type(m).__name__}
+
+
+def _finite_or_none(a) -> list:
+    return [float(x) if np.isfinite(x) else None for x in np.asarray(a, float).ravel()]
+
+
+def scene(scenario) -> dict:
+    """What verify needs to rebuild the run: the arm's chain and bodies, the checked self
+    pairs, the obstacles (shape, SOI, motion), the time grid. Lengths m, angles rad."""
+    ctrl = scenario.controller
+    robot = ctrl.robot
+    ob = ctrl.obstacle_task
+    return {
+        "format": 1,
+        "name": scenario.name,
+        "source": str(getattr(scenario, "source", "")),
+        "dt": float(scenario.dt),
+        "duration": float(scenario.duration),
+        "exact_below_m": float(ctrl.prm[L.P_DEXACT]),
+        "robot": {
+            "name": robot.name,
+            "n": robot.n,
+            "P": np.asarray(robot.P).tolist(),
+            "axes": np.asarray(robot.axes).tolist(),
+            "lower": _finite_or_none(robot.lower),
+            "upper": _finite_or_none(robot.upper),
+            "velocity": _finite_or_none(robot.velocity),
+            "joint_names": list(robot.joint_names),
+            "bodies": np.asarray(robot.bodies).tolist(),
+            "self_pairs": np.asarray(ctrl.pairs).tolist(),
+        },
+        "obstacles": [
+            {
+                "name": o.name,
+                "row": o.row.tolist(),
+                "soi_row": o.soi_row.tolist(),
+                "motion": _motion(o.motion),
+            }
+            for o in (ob.obstacles if ob is not None else [])
+        ],
+    }
+
+
+def write_trace(result, path) -> Path:
+    """``trace.npz``: the kept samples' frames, obstacle rows and critical points."""
+    buf = io.BytesIO()
+    np.savez_compressed(
+        buf,
+        t=result.columns["t"],
+        frames=result.frames,
+        obstacles=result.obstacles,
+        obstacle_soi=result.obstacle_soi,
+        critical=result.critical,
+        stride=np.array(result.stride),
+    )
+    return atomic_write(path, buf.getvalue())
+
+
+def write_run(
+    result,
+    scenario,
+    out_dir,
+    *,
+    replay: bool = True,
+    video: bool = False,
+    log_written: bool = False,
+) -> dict:
+    """Write the run's files into out_dir (see the module docstring); ``log_written`` when
+    :func:`run_logged` already streamed log.csv. Returns the summary."""
+    import json
+
+    from .plots import plot_run
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    write_log(result, out / "log.csv")
+    if not log_written:
+        write_log(result, out / "log.csv")
     summary = run_summary(result, scenario)
     summary["title"] = scenario.title
     summary["units_of_weights"] = scenario.units
+    signals.checkpoint()
     write_summary(summary, out / "summary.json")
-    plot_run(result, out, length_unit=scenario.units)
+    signals.checkpoint()
+    atomic_write(out / "scene.json", json.dumps(scene(scenario)))
+    signals.checkpoint()
+    write_trace(result, out / "trace.npz")
+    signals.checkpoint()
+    with signals.deferred():  # (a first signal here waits for the plots)
+        plot_run(result, out, length_unit=scenario.units)
     if len(result) and (replay or video):
         data = replay_data(result, scenario.robot, scenario.title)
         if replay:
             from .replay import write_replay
 
-            write_replay(out / "replay.html", data)
+            signals.checkpoint()
+            with signals.deferred():
+                write_replay(out / "replay.html", data)
         if video:
             from .video import write_video
 
+            signals.checkpoint()
             target = out / ("replay.mp4" if shutil.which("ffmpeg") else "replay.gif")
             write_video(target, data)
             summary["video"] = target.name

@@ -1,0 +1,102 @@
+"""SIGINT, SIGTERM and SIGHUP for the command line: stop the run, never cut a file in half.
+
+:func:`handled` installs one handler for the three signals (and restores the previous ones
+on exit). The first signal raises :class:`Interrupted` (a ``KeyboardInterrupt``) where the
+program is, unless it is inside :func:`deferred` (a file being written): then it is raised
+when that block ends. Every later signal is held until :func:`checkpoint` (called between
+output files), so a run stopped by one signal still writes its log marker and summary, and a
+second Ctrl-C skips the remaining files without cutting the one being written. A third
+signal ends the process at once (exit 128 + signal number); the log then has no end marker
+and reads as incomplete. Without :func:`handled` (the Python API) nothing changes:
+Ctrl-C is Python's KeyboardInterrupt.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+SIGNALS = tuple(
+    getattr(signal, s) for s in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, s)
+)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop requested by a signal; ``signum`` is its number, ``name`` e.g. ``'SIGTERM'``."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        self.signum = int(signum)
+        self.name = signal.Signals(self.signum).name
+        super().__init__(self.name)
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's convention: 128 + the signal number (130 for Ctrl-C)."""
+        return 128 + self.signum
+
+
+_state = {"installed": False, "depth": 0, "count": 0, "pending": 0, "first": 0}
+
+
+def _handler(signum, frame) -> None:
+    _state["count"] += 1
+    _state["first"] = _state["first"] or signum
+    if _state["count"] >= 3:
+        os._exit(128 + signum)  # the user insists: no cleanup (see the module docstring)
+    if _state["depth"] > 0 or _state["count"] > 1:
+        _state["pending"] = signum
+        return
+    raise Interrupted(signum)
+
+
+@contextmanager
+def handled() -> Iterator[None]:
+    """Install the handler for SIGINT, SIGTERM and SIGHUP while the block runs."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal.signal works in the main thread only
+        return
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+    _state.update(installed=True, depth=0, count=0, pending=0, first=0)
+    for s in SIGNALS:
+        signal.signal(s, _handler)
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        _state.update(installed=False, depth=0, count=0, pending=0, first=0)
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A block no signal interrupts (a file being written); a signal that arrives inside it
+    is raised when the block ends."""
+    _state["depth"] += 1
+    try:
+        yield
+    finally:
+        _state["depth"] -= 1
+    if _state["depth"] == 0 and _state["count"] == 1 and _state["pending"]:
+        signum, _state["pending"] = _state["pending"], 0
+        raise Interrupted(signum)
+
+
+def checkpoint() -> None:
+    """Raise a held signal (between two output files)."""
+    if _state["pending"] and _state["depth"] == 0:
+        signum, _state["pending"] = _state["pending"], 0
+        raise Interrupted(signum)
+
+
+def received() -> int:
+    """How many signals arrived since :func:`handled` began."""
+    return _state["count"]
+
+
+def first() -> int:
+    """The number of the first signal received under :func:`handled` (0 for none)."""
+    return _state["first"]
