@@ -408,8 +408,7 @@ def _stop_reason(qd, bounds, t: float, d, max_err, growth: _Growth, k: int) -> s
     """Why the run stops after step k (its row is logged), or ''."""
     if max_err is not None and d[L.D_EPN] > max_err:
         return (
-            f"target out of reach at t={t:.3f} s: position error "
-            f"{d[L.D_EPN]:.3f} m > {max_err} m"
+            f"target out of reach at t={t:.3f} s: position error {d[L.D_EPN]:.3f} m > {max_err} m"
         )
     why = divergence(qd, bounds, t)
     if why:
@@ -441,6 +440,7 @@ def _finish(rec: _Recorder, log, stop: str, write_error):
             if write_error is None:
                 log.finish(stop)
             else:
-                log.finish(f"cannot write {write_error.filename}: "
-                           f"{write_error.strerror or write_error}")
+                log.finish(
+                    f"cannot write {write_error.filename}: {write_error.strerror or write_error}"
+                )
     return write_error

@@ -84,9 +84,7 @@ class _Arm:
         self.fids = []
         for i in range(self.n + 1):
             M = pin.SE3(P[i][:3, :3].copy(), P[i][:3, 3].copy())
-            self.fids.append(
-                model.addFrame(pin.Frame(f"f{i}", parent, M, pin.FrameType.OP_FRAME))
-            )
+            self.fids.append(model.addFrame(pin.Frame(f"f{i}", parent, M, pin.FrameType.OP_FRAME)))
             if i < self.n:
                 joint = pin.JointModelRevoluteUnaligned(axes[i].copy())
                 parent = model.addJoint(parent, joint, M, f"j{i + 1}")
