@@ -7,7 +7,10 @@ Jacobians are computed by the compiled kernels in :mod:`redundancy.compiled.kine
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from os import PathLike
+from typing import IO, Any
 
 import numpy as np
 
@@ -37,6 +40,9 @@ class Robot:
             Jacobian commensurable (used by the variable damping and ``cond_scaled``).
         joint_names: names of the joints.
         description: where the numbers come from.
+        body_links: for URDF arms, the URDF link each body comes from (else empty).
+        pair_report: for URDF arms, the body pairs left out of ``self_pairs`` and why,
+            ``((i, j), reason)`` (see :mod:`redundancy.model.pairs`).
     """
 
     name: str
@@ -51,6 +57,8 @@ class Robot:
     characteristic_length: float = 0.0
     joint_names: tuple[str, ...] = ()
     description: str = ""
+    body_links: tuple[str, ...] = ()
+    pair_report: tuple[tuple[tuple[int, int], str], ...] = ()
 
     def __post_init__(self) -> None:
         for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
@@ -165,12 +173,28 @@ class Robot:
         )
 
     @classmethod
-    def from_urdf(cls, path, base_link: str, tip_link: str, package_dirs=(), bodies=None) -> Robot:
-        """Build an arm from the serial chain ``base_link`` -> ``tip_link`` of a URDF file
-        (metres, radians); see :func:`redundancy.model.urdf.load_urdf_robot`."""
+    def from_urdf(
+        cls,
+        source: str | PathLike[str] | IO[str] | IO[bytes],
+        base_link: str,
+        tip_link: str,
+        package_dirs: Sequence[str | PathLike[str]] = (),
+        bodies: Sequence[Mapping[str, Any]] | None = None,
+        *,
+        srdf: str | PathLike[str] | IO[str] | IO[bytes] | None = None,
+        self_pairs: Mapping[str, Sequence[Sequence[str]]] | None = None,
+        home: str | Sequence[float] | np.ndarray | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """Build an arm from the serial chain ``base_link`` -> ``tip_link`` of a URDF given
+        as a path, as its text (ROS 2 ``robot_description``) or as a file object (metres,
+        radians); see :func:`redundancy.model.urdf.load_urdf_robot` for every argument."""
         from .model.urdf import load_urdf_robot  # needs yourdfpy; imports Robot back
 
-        return load_urdf_robot(path, base_link, tip_link, package_dirs=package_dirs, bodies=bodies)
+        return load_urdf_robot(
+            source, base_link, tip_link, package_dirs=package_dirs, bodies=bodies,
+            srdf=srdf, self_pairs=self_pairs, home=home, name=name,
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ kinematics
     @property

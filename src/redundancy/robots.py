@@ -6,19 +6,19 @@
 * :func:`panda` -- the Franka Emika Panda from its published modified-DH parameters.
 * :func:`panda_urdf` -- the same arm from the Panda URDF of the ``example-robot-data``
   package (installed from PyPI, not copied here); see docs/urdf.md.
+* :func:`arm` -- any arm of :data:`ARMS` (UR3/5/10, xArm7, Kinova, Panda, Tiago, Talos,
+  PR2, Baxter, z1) from example-robot-data, with its fitted bodies, pairs and home.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import sys
-from importlib import metadata, resources
-from pathlib import Path
-
-import numpy as np
+from importlib import resources
+from typing import NamedTuple
 
 from .exceptions import ModelError
-from .model.files import load_robot_file
+from .model.files import auto_self_pairs, load_robot_file
+from .model.urdf import example_robot_data_dir
 from .robot import Robot
 
 BUILTIN = ("rediestro", "panda", "panda_urdf")
@@ -39,7 +39,6 @@ def panda() -> Robot:
     return load_robot_file(data_file("panda"))
 
 
-_ERD = "example-robot-data"
 _PANDA_URDF = "robots/panda_description/urdf/panda.urdf"
 # The ready pose of panda(), so that panda scenarios run unchanged on panda_urdf (rad).
 _PANDA_READY = (
@@ -67,26 +66,6 @@ _PANDA_BODIES = (
 )
 
 
-def example_robot_data_dir() -> Path:
-    """The ``example-robot-data`` ROS package directory (it holds ``robots/``).
-
-    Its PyPI wheel is a cmeel package: the data sit in ``<site-packages>/cmeel.prefix/
-    share/example-robot-data``. The wheel's own metadata locates it; failing that (a prefix
-    on ``sys.path`` without metadata), every ``sys.path`` entry is tried.
-    """
-    rel = Path("cmeel.prefix") / "share" / _ERD
-    cands = []
-    try:
-        cands.append(Path(metadata.distribution(_ERD).locate_file(rel)))
-    except metadata.PackageNotFoundError:
-        pass
-    cands += [Path(p) / rel for p in sys.path if p]
-    for d in cands:
-        if (d / _PANDA_URDF).is_file():
-            return d
-    raise ModelError(f"panda_urdf needs the {_ERD!r} package: pip install {_ERD}")
-
-
 def panda_urdf() -> Robot:
     """The Franka Emika Panda from example-robot-data's ``panda.urdf``, ``panda_link0`` to
     ``panda_link8`` (the flange: the same tip frame as :func:`panda`), with the capsules
@@ -95,6 +74,8 @@ def panda_urdf() -> Robot:
     from .model.urdf import load_urdf_robot
 
     d = example_robot_data_dir()
+    if not (d / _PANDA_URDF).is_file():
+        raise ModelError(f"panda_urdf: {_PANDA_URDF} is missing from {d}")
     bodies = [
         {"link": lk, "kind": kind, "p0": list(p0), "p1": list(p1), "radius": r}
         for lk, kind, p0, p1, r in _PANDA_BODIES
@@ -106,9 +87,85 @@ def panda_urdf() -> Robot:
         package_dirs=[d],
         bodies=bodies,
         name="panda_urdf",
+        home=_PANDA_READY,
+        samples=0,
     )
-    # characteristic_length=0 recomputes it for the new home.
-    return dataclasses.replace(r, home=np.array(_PANDA_READY), characteristic_length=0.0)
+    # The pairs of panda(): every body pair more than one link apart, so runs match it.
+    return dataclasses.replace(r, self_pairs=auto_self_pairs(r.bodies, 1), pair_report=())
+
+
+class Arm(NamedTuple):
+    """Where an arm of example-robot-data is: files relative to the package directory."""
+
+    urdf: str
+    base_link: str
+    tip_link: str
+    srdf: str | None = None
+    note: str = ""
+
+
+# Arms of example-robot-data with a serial revolute chain of 6 or more joints, base to
+# flange or tool frame. Arms on a mobile or humanoid body start at the link they are
+# mounted on (Tiago and PR2 above their prismatic torso lift).
+ARMS: dict[str, Arm] = {
+    "ur3": Arm("robots/ur_description/urdf/ur3_robot.urdf", "base_link", "tool0"),
+    "ur5": Arm(
+        "robots/ur_description/urdf/ur5_robot.urdf", "base_link", "tool0",
+        "robots/ur_description/srdf/ur5.srdf",
+    ),
+    "ur10": Arm("robots/ur_description/urdf/ur10_robot.urdf", "base_link", "tool0"),
+    "xarm7": Arm(
+        "robots/xarm_description/urdf/xarm7.urdf", "link_base", "link_eef",
+        "robots/xarm_description/srdf/xarm7.srdf",
+    ),
+    "kinova": Arm(
+        "robots/kinova_description/robots/kinova.urdf", "base", "j2s6s200_end_effector",
+        "robots/kinova_description/srdf/kinova.srdf", "Kinova Jaco j2s6s200",
+    ),
+    "panda": Arm(
+        "robots/panda_description/urdf/panda.urdf", "panda_link0", "panda_hand_tcp",
+        "robots/panda_description/srdf/panda.srdf", "its own fitted bodies, unlike panda_urdf",
+    ),
+    "tiago_arm": Arm(
+        "robots/tiago_description/robots/tiago.urdf", "torso_lift_link", "arm_tool_link",
+        None, "above the prismatic torso lift",
+    ),
+    "tiago_pro_arm": Arm(
+        "robots/tiago_pro_description/robots/tiago_pro.urdf", "torso_lift_link",
+        "arm_left_tool_link", None, "left arm, above the prismatic torso lift",
+    ),
+    "talos_arm": Arm(
+        "robots/talos_data/robots/talos_reduced.urdf", "torso_2_link",
+        "wrist_left_ft_tool_link", "robots/talos_data/srdf/talos.srdf", "left arm",
+    ),
+    "pr2_arm": Arm(
+        "robots/pr2_description/urdf/pr2.urdf", "torso_lift_link", "r_gripper_tool_frame",
+        "robots/pr2_description/srdf/pr2.srdf", "right arm, above the prismatic torso lift",
+    ),
+    "baxter_arm": Arm(
+        "robots/baxter_description/urdf/baxter.urdf", "torso", "left_gripper", None,
+        "left arm (its SRDF names joints 'baxter/...', not the URDF's names)",
+    ),
+    "z1": Arm("robots/z1_description/urdf/z1.urdf", "link00", "link06",
+              "robots/z1_description/srdf/z1.srdf"),
+}  # fmt: skip
+
+
+def arm(name: str, **kwargs) -> Robot:
+    """An arm of example-robot-data by its name in :data:`ARMS` (``"ur5"``, ``"xarm7"``,
+    ``"kinova"``, ``"panda"``, ``"tiago_arm"``, ...), loaded from the installed package's
+    URDF (and SRDF when it has one) with :meth:`Robot.from_urdf`; ``kwargs`` go to
+    :func:`redundancy.model.urdf.load_urdf_robot` (e.g. ``bodies``, ``home``)."""
+    from .model.urdf import load_urdf_robot
+
+    if name not in ARMS:
+        raise ModelError(f"unknown arm {name!r}: use one of {sorted(ARMS)}")
+    a = ARMS[name]
+    d = example_robot_data_dir()
+    kwargs.setdefault("name", name)
+    if a.srdf is not None:
+        kwargs.setdefault("srdf", d / a.srdf)
+    return load_urdf_robot(d / a.urdf, a.base_link, a.tip_link, **kwargs)
 
 
 def load(name: str) -> Robot:
@@ -117,6 +174,11 @@ def load(name: str) -> Robot:
         raise ModelError(f"robot must be a name or a .toml path, got {type(name).__name__}")
     if name in BUILTIN:
         return {"rediestro": rediestro, "panda": panda, "panda_urdf": panda_urdf}[name]()
+    if name in ARMS:
+        return arm(name)
     if name.endswith(".toml"):
         return load_robot_file(name)
-    raise ModelError(f"unknown robot {name!r}: use one of {BUILTIN} or a .toml robot file")
+    raise ModelError(
+        f"unknown robot {name!r}: use one of {BUILTIN}, an arm of {sorted(ARMS)} "
+        "or a .toml robot file"
+    )

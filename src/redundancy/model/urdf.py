@@ -19,20 +19,25 @@ that frame (multiplied by ``inv(P[k])``). See docs/urdf.md for the details and l
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
+import os
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
 from ..exceptions import ModelError
-from .files import KINDS, auto_self_pairs
+from .files import KINDS
 
 SUPPORTED = ("revolute", "continuous", "fixed")
 _PAD = 1e-9  # m added to fitted radii so every vertex stays inside after rounding
 _OVERRIDE_KEYS = {"link", "kind", "p0", "p1", "center", "radius"}
+_ERD = "example-robot-data"
 
 
 @dataclass(frozen=True)
@@ -48,8 +53,26 @@ class _Chain:
 
 
 # ----------------------------------------------------------------------------- parsing
-def _parse(path: Path):
-    """Parse ``path`` with yourdfpy; returns ``(urdf, capsules)``, where ``capsules`` holds
+def _read_source(source) -> tuple[bytes | None, Path | None, str]:
+    """``(text, file, label)`` of a URDF given as a path, as its text or as a file object:
+    text is None for a path (read later), file is None for text without a file."""
+    if hasattr(source, "read"):
+        data = source.read()
+        name = getattr(source, "name", None)
+        f = Path(name) if isinstance(name, str) and Path(name).is_file() else None
+        data = data.encode() if isinstance(data, str) else data
+        return data, f, f.name if f else "<urdf file object>"
+    if isinstance(source, bytes):
+        return source, None, "<urdf string>"
+    if isinstance(source, str) and (source.lstrip().startswith("<") or "<robot" in source):
+        return source.encode(), None, "<urdf string>"
+    f = Path(source)
+    return None, f, f.name
+
+
+def _parse(source):
+    """Parse a URDF (path, text or file object) with yourdfpy; returns
+    ``(urdf, capsules, file or None, label)``, where ``capsules`` holds
     ``(link name, collision index)`` of the ``<capsule>`` shapes.
 
     yourdfpy rejects ``<capsule>`` (a Gazebo/Drake extension), so such shapes are renamed to
@@ -60,12 +83,16 @@ def _parse(path: Path):
         from lxml import etree
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ModelError(f"URDF support needs yourdfpy ({exc})") from None
-    if not path.is_file():
-        raise ModelError(f"URDF file not found: {path}")
+    data, path, label = _read_source(source)
     try:
-        root = etree.parse(str(path), etree.XMLParser(remove_blank_text=True)).getroot()
+        if data is None:
+            if not path.is_file():
+                raise ModelError(f"URDF file not found: {path}")
+            root = etree.parse(str(path), etree.XMLParser(remove_blank_text=True)).getroot()
+        else:
+            root = etree.fromstring(data, etree.XMLParser(remove_blank_text=True))
     except etree.XMLSyntaxError as exc:
-        raise ModelError(f"{path.name}: not valid XML ({_line(exc)})") from None
+        raise ModelError(f"{label}: not valid XML ({_line(exc)})") from None
     capsules = set()
     for link in root.findall("link"):
         for k, col in enumerate(link.findall("collision")):
@@ -78,9 +105,9 @@ def _parse(path: Path):
         )
     except Exception as exc:  # yourdfpy raises bare KeyError/ValueError/AttributeError
         raise ModelError(
-            f"{path.name}: malformed URDF ({type(exc).__name__}: {_line(exc)})"
+            f"{label}: malformed URDF ({type(exc).__name__}: {_line(exc)})"
         ) from None
-    return urdf, capsules
+    return urdf, capsules, path, label
 
 
 def _line(exc: BaseException) -> str:
@@ -193,27 +220,88 @@ def _limits(joints: list, fname: str) -> tuple[np.ndarray, ...]:
 
 
 # ----------------------------------------------------------------------------- meshes
-def resolve_uri(uri: str, urdf_dir: Path, package_dirs: Iterable[str | Path]) -> Path:
-    """File of a URDF mesh reference: ``package://pkg/rest`` is looked up in each of
-    ``package_dirs`` (a directory that contains ``pkg/``, or is ``pkg`` itself), ``file://``
-    and absolute paths are used as they are, and other paths are relative to the URDF."""
+def installed_share_dirs() -> list[Path]:
+    """``share/`` directories of installed packages: cmeel wheels (``cmeel.prefix/share``
+    under each ``sys.path`` entry, where example-robot-data installs), ``AMENT_PREFIX_PATH``
+    entries, and ``sys.prefix/share``. Existing directories only, without duplicates."""
+    cands = [Path(p) / "cmeel.prefix" / "share" for p in sys.path if p]
+    ament = os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+    cands += [Path(p) / "share" for p in ament if p]
+    cands.append(Path(sys.prefix) / "share")
+    out: list[Path] = []
+    for d in cands:
+        if d.is_dir() and d not in out:
+            out.append(d)
+    return out
+
+
+def example_robot_data_dir() -> Path:
+    """The installed ``example-robot-data`` package directory (it holds ``robots/``).
+
+    Its PyPI wheel is a cmeel package: the data sit in ``<site-packages>/cmeel.prefix/
+    share/example-robot-data``. The wheel's metadata locates it; failing that, every
+    :func:`installed_share_dirs` entry is tried. ModelError when it is not installed.
+    """
+    cands = []
+    try:
+        rel = Path("cmeel.prefix") / "share" / _ERD
+        cands.append(Path(metadata.distribution(_ERD).locate_file(rel)))
+    except metadata.PackageNotFoundError:
+        pass
+    cands += [d / _ERD for d in installed_share_dirs()]
+    for d in cands:
+        if (d / "robots").is_dir():
+            return d
+    raise ModelError(f"this needs the {_ERD!r} package: pip install {_ERD}")
+
+
+def _search_dirs(urdf_dir: Path | None, package_dirs: Iterable[str | Path]):
+    """Where ``package://`` URIs are looked up, in order, as ``(label, [dirs])``."""
+    ros = [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    above = [] if urdf_dir is None else [urdf_dir.resolve(), *urdf_dir.resolve().parents]
+    return (
+        ("package_dirs", [Path(d) for d in package_dirs]),
+        ("ROS_PACKAGE_PATH", ros),
+        ("folders above the URDF", above),
+        ("installed packages", installed_share_dirs()),
+    )
+
+
+def resolve_uri(
+    uri: str, urdf_dir: Path | None, package_dirs: Iterable[str | Path] = ()
+) -> Path:
+    """File of a URDF mesh reference.
+
+    ``package://pkg/rest`` is looked up in a directory ``d`` as ``d/pkg/rest`` (or
+    ``d/rest`` when ``d`` is named ``pkg``), trying in order: ``package_dirs``, the
+    ``ROS_PACKAGE_PATH`` entries, the URDF's folder and every folder above it, and the
+    ``share/`` folders of installed packages (:func:`installed_share_dirs`, where
+    example-robot-data lives). ``file://`` and absolute paths are used as they are, other
+    paths are relative to the URDF's folder (the working directory for a URDF string).
+    An unresolved package is a one-line ModelError that lists where it looked.
+    """
     if uri.startswith("package://"):
         pkg, _, rest = uri[len("package://") :].partition("/")
-        for d in map(Path, package_dirs):
-            for cand in (d / pkg / rest, d / rest if d.name == pkg else None):
-                if cand is not None and cand.is_file():
-                    return cand
+        looked = []
+        for label, dirs in _search_dirs(urdf_dir, package_dirs):
+            for d in dirs:
+                for cand in (d / pkg / rest, d / rest if d.name == pkg else None):
+                    if cand is not None and cand.is_file():
+                        return cand
+            looked.append(f"{label} [{', '.join(str(d) for d in dirs) or 'none'}]")
         raise ModelError(
-            f"cannot resolve {uri!r}: no package {pkg!r} holding it in "
-            f"package_dirs {[str(d) for d in package_dirs]}"
+            f"cannot resolve {uri!r}: no package {pkg!r} holding it; looked in "
+            + "; ".join(looked)
+            + " (pass package_dirs=[the folder that holds "
+            + f"{pkg!r}])"
         )
     if uri.startswith("file://"):
         uri = uri[len("file://") :]
     p = Path(uri)
-    return p if p.is_absolute() else urdf_dir / p
+    return p if p.is_absolute() or urdf_dir is None else urdf_dir / p
 
 
-def _mesh_vertices(mesh, urdf_dir: Path, package_dirs: Sequence[str | Path]) -> np.ndarray:
+def _mesh_vertices(mesh, urdf_dir: Path | None, package_dirs: Sequence[str | Path]) -> np.ndarray:
     """Vertices (k, 3) of a ``<mesh>`` in its own frame (m), scale applied."""
     import trimesh
 
@@ -380,7 +468,7 @@ def fit_primitive(vertices) -> tuple[int, np.ndarray, np.ndarray, float]:
 
 # ----------------------------------------------------------------------------- bodies
 def _shape_rows(
-    col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir: Path, package_dirs
+    col, capsule: bool, k: int, M: np.ndarray, where: str, urdf_dir: Path | None, package_dirs
 ) -> list[list[float]]:
     """Rows ``[link, kind, p0, p1, r]`` of one ``<collision>``; ``M`` maps the URDF link
     frame to the frame of chain link ``k``."""
@@ -465,73 +553,145 @@ def _override_rows(bodies, ch: _Chain, fname: str) -> dict[str, list[list[float]
 
 
 # ----------------------------------------------------------------------------- entry point
+def _pair_names(spec, key: str, links: Sequence[str]) -> list[tuple[int, int]]:
+    """Body pairs named by URDF link pairs ``[[link_a, link_b], ...]`` (every body of a
+    with every body of b)."""
+    v = spec.get(key, [])
+    ok = isinstance(v, (list, tuple)) and all(
+        isinstance(p, (list, tuple)) and len(p) == 2 and all(isinstance(x, str) for x in p)
+        for p in v
+    )
+    if not ok:
+        raise ModelError(f"self_pairs.{key}: must be a list of [link_a, link_b] link names")
+    out = []
+    for a, b in v:
+        for nm in (a, b):
+            if nm not in links:
+                raise ModelError(f"self_pairs.{key}: link {nm!r} carries no collision body")
+        out += [
+            (min(i, j), max(i, j))
+            for i, la in enumerate(links)
+            for j, lb in enumerate(links)
+            if i != j and la == a and lb == b
+        ]
+    return out
+
+
 def load_urdf_robot(
-    path: str | Path,
+    source,
     base_link: str,
     tip_link: str,
     package_dirs: Sequence[str | Path] = (),
     bodies=None,
     name: str | None = None,
+    *,
+    srdf=None,
+    self_pairs=None,
+    home=None,
+    samples: int = 1000,
+    margin: float = 0.05,
+    seed: int = 0,
 ):
     """Build a :class:`~redundancy.Robot` from the serial chain ``base_link`` -> ``tip_link``
-    of a URDF file (metres, radians; the world frame is ``base_link``'s frame).
+    of a URDF (metres, radians; the world frame is ``base_link``'s frame).
 
     Args:
-        path: the URDF file.
+        source: the URDF as a path, as its text (e.g. ROS 2's ``robot_description``: a
+            string starting with ``<`` or holding ``<robot``) or as a file object.
         base_link, tip_link: link names; ``tip_link`` must be downstream of ``base_link``.
-        package_dirs: directories searched for ``package://pkg/...`` mesh URIs.
+        package_dirs: directories searched first for ``package://pkg/...`` mesh URIs
+            (then ``ROS_PACKAGE_PATH``, the folders above the URDF, installed packages:
+            :func:`resolve_uri`).
         bodies: optional list of dicts ``{link, kind, p0, p1, radius}`` (``link`` a URDF
             link name, or an int k for the child link of movable joint k, 0 = ``base_link``;
             coordinates in that URDF link's frame, m; ``kind = "none"`` drops the link's
             shapes) that replace the ``<collision>`` shapes of the links they name.
         name: robot name (default: the URDF ``<robot name>``).
+        srdf: optional SRDF (path, text or file object): its ``<disable_collisions>`` pairs
+            are not checked, its ``<group_state>``s are candidates for the home.
+        self_pairs: optional ``{"include": [[link_a, link_b], ...], "exclude": [...]}``
+            by URDF link names; wins over the automatic choice.
+        home: a start (n angles, rad) or the name of an SRDF group state; default
+            :func:`redundancy.model.home.choose_home`.
+        samples, margin, seed: the sampled pair test (:mod:`redundancy.model.pairs`):
+            number of configurations, the "never closer than" margin (m), the seed.
 
     Joints on the chain must be revolute, continuous (no limits) or fixed; a revolute joint
     needs a ``<limit>``. Collision shapes of the chain links and of links fixed to them
     become bodies: spheres, cylinders (flat, kind 2) and capsules as they are, boxes and
-    meshes as the smallest enclosing capsule or cylinder (:func:`fit_primitive`).
+    meshes as the smallest enclosing capsule or cylinder (:func:`fit_primitive`). The
+    self pairs and the disabled ones (``robot.pair_report``) follow
+    :mod:`redundancy.model.pairs`; the home follows :mod:`redundancy.model.home`.
     Every problem is a one-line :class:`~redundancy.exceptions.ModelError`.
     """
     from ..robot import Robot
+    from . import home as hm
+    from . import pairs as pr
 
-    path = Path(path)
-    fname = path.name
-    urdf, capsules = _parse(path)
+    urdf, capsules, path, fname = _parse(source)
+    urdf_dir = None if path is None else path.parent
     ch = _chain(urdf, fname, base_link, tip_link)
     axes, lower, upper, vel = _limits(ch.joints, fname)
     overrides = {} if bodies is None else _override_rows(bodies, ch, fname)
 
     links = {lk.name: lk for lk in urdf.robot.links}
-    rows: list[list[float]] = []
+    rows: list[tuple[list[float], str]] = []
     for nm, (k, T) in ch.groups.items():
         if nm in overrides:
-            rows += overrides[nm]
+            rows += [(r, nm) for r in overrides[nm]]
             continue
         M = np.linalg.inv(ch.P[k]) @ T
         for c, col in enumerate(links[nm].collisions):
             where = f"{fname}: link {nm!r} collision {c}"
             try:
-                rows += _shape_rows(
-                    col, (nm, c) in capsules, k, M, where, path.parent, list(package_dirs)
+                got = _shape_rows(
+                    col, (nm, c) in capsules, k, M, where, urdf_dir, list(package_dirs)
                 )
             except ModelError as exc:
                 msg = str(exc)
                 raise ModelError(msg if msg.startswith(where) else f"{where}: {msg}") from None
-    B = np.array(sorted(rows, key=lambda r: r[0]), dtype=float).reshape(-1, 9)
-    # Zero when allowed, else mid-range (a joint whose range excludes 0 is always bounded).
-    home = np.zeros(len(lower))
-    out = (lower > 0.0) | (upper < 0.0)
-    home[out] = 0.5 * (lower[out] + upper[out])
-    return Robot(
-        name=name or urdf.robot.name or path.stem,
+            rows += [(r, nm) for r in got]
+    rows.sort(key=lambda r: r[0][0])
+    B = np.array([r for r, _ in rows], dtype=float).reshape(-1, 9)
+    body_links = tuple(nm for _, nm in rows)
+    sr = None
+    if srdf is not None:
+        from .srdf import read_srdf
+
+        sr = read_srdf(srdf)
+    robot = Robot(
+        name=name or urdf.robot.name or (path.stem if path else "urdf-arm"),
         P=ch.P,
         axes=axes,
         lower=lower,
         upper=upper,
         velocity=vel,
-        home=home,
+        home=hm.mid_range_of(lower, upper),
         bodies=B,
-        self_pairs=auto_self_pairs(B, 1),
         joint_names=tuple(j.name for j in ch.joints),
         description=f"URDF {fname}: {base_link} -> {tip_link}",
+        body_links=body_links,
+    )
+    pairs, report = pr.sampled_pairs(
+        robot, body_links, sr.disabled if sr else (), samples, seed, margin
+    )
+    q0, how = hm.choose_home(robot, pairs, sr.group_states if sr else {}, home, seed)
+    pairs, at_home = pr.disable_at(robot, q0, pairs)
+    spec = self_pairs or {}
+    if not isinstance(spec, dict) or set(spec) - {"include", "exclude"}:
+        raise ModelError("self_pairs: must be a table with 'include' and/or 'exclude'")
+    arr, rep = pr.apply_overrides(
+        pairs,
+        report + at_home,
+        _pair_names(spec, "include", body_links),
+        _pair_names(spec, "exclude", body_links),
+    )
+    # characteristic_length=0 recomputes it for the chosen home.
+    return dataclasses.replace(
+        robot,
+        home=q0,
+        characteristic_length=0.0,
+        self_pairs=arr,
+        pair_report=rep,
+        description=f"{robot.description}; home: {how}",
     )
