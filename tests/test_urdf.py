@@ -151,7 +151,9 @@ def test_arm_limits_velocities_home_and_names():
     np.testing.assert_array_equal(r.lower, [-2.9, -1.5, -np.inf, -0.5, 0.5])
     np.testing.assert_array_equal(r.upper, [2.9, 1.5, np.inf, 2.5, 2.0])
     np.testing.assert_array_equal(r.velocity, [2.0, 1.5, 3.0, np.inf, 1.0])  # velocity="0"
-    np.testing.assert_array_equal(r.home, [0, 0, 0, 0, 1.25])  # 0 outside [0.5, 2]: mid
+    # mid-range (0 for the continuous j3) is regular and clear of contact, so it is home
+    np.testing.assert_array_equal(r.home, [0, 0, 0, 1.0, 1.25])
+    assert "nearest mid-range" in r.description
     np.testing.assert_allclose(np.linalg.norm(r.axes, axis=1), 1.0)
     np.testing.assert_allclose(r.axes[1], [0.6, 0, 0.8])
     assert r.name == "testarm"
@@ -419,3 +421,150 @@ def test_book_experiments_run_on_the_urdf_panda(dh, urdf):
     b = rd.load_scenario(scenario_dir() / f"{urdf}.toml").run()
     assert a.completed and b.completed and len(a) == len(b)
     np.testing.assert_allclose(b.frames, a.frames, rtol=0, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- sources
+def _same(a, b):
+    for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies", "self_pairs"):
+        np.testing.assert_array_equal(getattr(a, nm), getattr(b, nm), err_msg=nm)
+    assert a.joint_names == b.joint_names and a.body_links == b.body_links
+    assert a.pair_report == b.pair_report
+
+
+def test_urdf_path_string_and_file_object_give_the_same_robot(monkeypatch):
+    # the string and the file object have no folder of their own: meshes resolve from
+    # package_dirs, and relative mesh paths from the working directory
+    monkeypatch.chdir(DATA)
+    by_path = rd.Robot.from_urdf(ARM, "world", "tool", package_dirs=[DATA])
+    text = ARM.read_text()
+    by_text = rd.Robot.from_urdf(text, "world", "tool", package_dirs=[DATA])
+    with open(ARM, "rb") as fb:
+        by_file = rd.Robot.from_urdf(fb, "world", "tool", package_dirs=[DATA])
+    with open(ARM) as ft:
+        by_text_file = rd.Robot.from_urdf(ft, "world", "tool", package_dirs=[DATA])
+    for other in (by_text, by_file, by_text_file):
+        _same(by_path, other)
+    assert by_path.bodies.shape[0] == len(ARM_BODIES)
+
+
+def test_package_uri_resolves_from_the_folders_above_the_urdf():
+    # arm.urdf names package://testpkg/...: testpkg sits next to it
+    a = rd.Robot.from_urdf(ARM, "world", "tool")
+    b = rd.Robot.from_urdf(ARM, "world", "tool", package_dirs=[DATA])
+    _same(a, b)
+
+
+def test_package_uri_resolves_from_ros_package_path(monkeypatch, tmp_path):
+    monkeypatch.chdir(DATA)
+    text = ARM.read_text()
+    with pytest.raises(ModelError):
+        rd.Robot.from_urdf(text, "world", "tool")  # a string has no folders above it
+    monkeypatch.setenv("ROS_PACKAGE_PATH", f"{tmp_path}:{DATA}")
+    _same(rd.Robot.from_urdf(text, "world", "tool"), rd.Robot.from_urdf(ARM, "world", "tool"))
+
+
+def test_unresolved_package_lists_where_it_looked(monkeypatch):
+    monkeypatch.setenv("ROS_PACKAGE_PATH", "/nonexistent/ros")
+    text = ARM.read_text().replace("package://testpkg/", "package://nopkg/")
+    with pytest.raises(ModelError) as e:
+        rd.Robot.from_urdf(text, "world", "tool", package_dirs=["/nonexistent/mine"])
+    msg = str(e.value)
+    assert "\n" not in msg and "'nopkg'" in msg
+    for where in ("package_dirs [/nonexistent/mine]", "ROS_PACKAGE_PATH [/nonexistent/ros]",
+                  "folders above the URDF [none]", "installed packages"):
+        assert where in msg, where
+
+
+def test_urdf_string_errors_are_one_line():
+    with pytest.raises(ModelError, match=r"^<urdf string>: not valid XML"):
+        rd.Robot.from_urdf("<robot name='x'><link name='a'>", "a", "b")
+    with pytest.raises(ModelError, match="URDF file not found"):
+        rd.Robot.from_urdf("no/such/file.urdf", "a", "b")
+
+
+# ----------------------------------------------------------------------------- SRDF, pairs
+SRDF = DATA / "arm.srdf"
+
+
+def _pairs_by_links(r):
+    return {frozenset((r.body_links[i], r.body_links[j])) for i, j in r.self_pairs}
+
+
+def test_srdf_pairs_are_honoured_and_its_group_state_is_home():
+    plain = rd.Robot.from_urdf(ARM, "world", "tool")
+    r = rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF)
+    before, after = _pairs_by_links(plain), _pairs_by_links(r)
+    assert frozenset(("base", "l4")) in before and frozenset(("l1", "l3")) in before
+    assert after == before - {frozenset(("base", "l4")), frozenset(("l1", "l3"))}
+    reasons = {frozenset((r.body_links[i], r.body_links[j])): why for (i, j), why in r.pair_report}
+    assert reasons[frozenset(("base", "l4"))] == "srdf: Never"
+    assert reasons[frozenset(("l1", "l3"))] == "srdf: User"
+    np.testing.assert_array_equal(r.home, [0.3, 0.2, 0.1, 1.0, 1.0])  # "ready", not "partial"
+    assert "group_state 'ready'" in r.description
+    # the same SRDF as text and as a file object
+    with open(SRDF) as f:
+        _same(r, rd.Robot.from_urdf(ARM, "world", "tool", srdf=f))
+    _same(r, rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF.read_text()))
+
+
+def test_include_and_exclude_win_over_the_automatic_choice():
+    r = rd.Robot.from_urdf(
+        ARM, "world", "tool", srdf=SRDF,
+        self_pairs={"include": [["base", "l4"]], "exclude": [["base", "l3"]]},
+    )
+    got = _pairs_by_links(r)
+    assert frozenset(("base", "l4")) in got and frozenset(("base", "l3")) not in got
+    reasons = {frozenset((r.body_links[i], r.body_links[j])): why for (i, j), why in r.pair_report}
+    assert reasons[frozenset(("base", "l3"))] == "excluded"
+    assert frozenset(("base", "l4")) not in reasons
+    with pytest.raises(ModelError, match="self_pairs.include: link 'nolink'"):
+        rd.Robot.from_urdf(ARM, "world", "tool", self_pairs={"include": [["base", "nolink"]]})
+
+
+def test_sampled_reasons_hold_on_fresh_samples():
+    """'never' pairs stay apart and enabled pairs are sometimes close, on samples drawn with
+    another seed, measured by geometry.distance on bodies_world (another code path)."""
+    from redundancy.geometry import distance, robot_bodies
+    from redundancy.model.pairs import sample_configurations
+
+    r = rd.Robot.from_urdf(ARM, "world", "tool")
+    never = [p for p, why in r.pair_report if why == "never"]
+    assert never
+    dmin = {p: np.inf for p in never}
+    for q in sample_configurations(r, 200, seed=123):
+        shapes = robot_bodies(r, q)
+        for i, j in never:
+            dmin[(i, j)] = min(dmin[(i, j)], distance(shapes[i], shapes[j]).distance)
+    assert min(dmin.values()) > 0.0
+    adjacent = {p for p, why in r.pair_report if why == "adjacent"}
+    links = r.bodies[:, 0]
+    assert all(abs(links[i] - links[j]) <= 1 for i, j in adjacent)
+    assert all(abs(links[i] - links[j]) > 1 for i, j in r.self_pairs)
+
+
+def test_pair_report_prints_link_names(capsys):
+    from redundancy.model.pairs import print_report
+
+    r = rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF)
+    print_report(r)
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == len(r.pair_report) + 1
+    assert "srdf: User" in "\n".join(out) and out[-1].startswith("testarm: ")
+
+
+def test_scenario_names_urdf_and_srdf_relative_or_as_package(tmp_path):
+    import shutil
+
+    shutil.copytree(DATA, tmp_path / "d")
+    raw = {"robot": {"urdf": "d/arm.urdf", "srdf": "d/arm.srdf", "base_link": "world",
+                     "tip_link": "tool"}, "duration": 0.05}
+    sc = build_scenario(raw, base_dir=tmp_path)
+    np.testing.assert_array_equal(sc.robot.home, [0.3, 0.2, 0.1, 1.0, 1.0])
+    # package:// from the scenario's folder upwards: tmp/mypkg is a package with the files
+    shutil.copytree(DATA, tmp_path / "mypkg")
+    raw["robot"].update(urdf="package://mypkg/arm.urdf", srdf="package://mypkg/arm.srdf")
+    sc2 = build_scenario(raw, base_dir=tmp_path / "d")
+    _same(sc.robot, sc2.robot)
+    raw["robot"]["urdf"] = "package://nopkg/arm.urdf"
+    with pytest.raises(ScenarioError, match=r"^robot: cannot resolve 'package://nopkg/arm.urdf'"):
+        build_scenario(raw, base_dir=tmp_path)

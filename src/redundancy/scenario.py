@@ -56,9 +56,12 @@ class Scenario:
     source: str = ""
 
     def run(self, progress: bool = False):
-        """Simulate; returns :class:`redundancy.simulation.SimResult`."""
+        """Simulate; returns :class:`redundancy.simulation.SimResult`. Warns
+        (:class:`redundancy.model.home.StartWarning`) when ``q0`` is singular or in contact."""
+        from .model.home import warn_start
         from .simulation import simulate
 
+        warn_start(self.robot, self.q0)
         return simulate(
             self.controller,
             self.q0,
@@ -67,6 +70,17 @@ class Scenario:
             max_position_error=self.max_position_error,
             progress=progress,
         )
+
+
+def _urdf_file(t: Table, key: str, base_dir: FsPath, dirs: list[str]) -> FsPath:
+    """A URDF/SRDF named in the robot table: ``package://pkg/...`` (resolved as mesh
+    URIs are, from the scenario's folder), absolute, or relative to the scenario file."""
+    from .model.urdf import resolve_uri
+
+    f = t.string(key)
+    if f.startswith("package://"):
+        return resolve_uri(f, base_dir, dirs)
+    return FsPath(f) if FsPath(f).is_absolute() else base_dir / f
 
 
 def _robot(value, where: str, base_dir: FsPath) -> Robot:
@@ -85,18 +99,19 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
             from .model.urdf import load_urdf_robot
         except ImportError:
             raise ScenarioError(f"{where}.urdf: URDF support is not installed") from None
-        f = t.string("urdf")
-        path = FsPath(f) if FsPath(f).is_absolute() else base_dir / f
         dirs = t.raw("package_dirs", [])
         if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
             raise ScenarioError(f"{where}.package_dirs: must be a list of directory names")
+        dirs = [str(base_dir / d) for d in dirs]
         try:
+            srdf = _urdf_file(t, "srdf", base_dir, dirs) if t.has("srdf") else None
             robot = load_urdf_robot(
-                path,
+                _urdf_file(t, "urdf", base_dir, dirs),
                 base_link=t.string("base_link"),
                 tip_link=t.string("tip_link"),
-                package_dirs=[str(base_dir / d) for d in dirs],
+                package_dirs=dirs,
                 bodies=t.raw("bodies", None),
+                srdf=srdf,
             )
         except RedundancyError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
