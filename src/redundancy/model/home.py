@@ -8,14 +8,18 @@
 The home of a URDF arm (:func:`choose_home`) is, in this order:
 
 1. the first SRDF ``<group_state>`` that sets every joint of the chain, lies within the
-   limits and is not singular (contacts there are allowed: their pairs are then disabled
-   as ``default``, as MoveIt's setup assistant does for its default pose);
+   limits, is not singular and keeps every enabled pair at least ``clearance`` apart
+   (xArm7's ``home`` is singular and its ``hold-up`` folds the wrist onto the base, so
+   neither is taken);
 2. otherwise the configuration nearest mid-range (distance measured in fractions of each
    joint's half range; unbounded joints count pi) with sigma_min >= :data:`SEARCH_SIGMA`
    (twice the warning threshold, so a small move does not make it singular) that keeps every
    enabled pair at least ``clearance`` apart, found among ``samples`` seeded candidates
    drawn at growing distances from mid-range (:func:`search_home`);
 3. otherwise mid-range itself (the load then warns).
+
+A home given by the caller is taken as it is; pairs that overlap there are then disabled
+as ``default`` (as MoveIt's setup assistant does for its default pose).
 """
 
 from __future__ import annotations
@@ -88,10 +92,16 @@ def search_home(
 
 
 def group_state_home(
-    robot: Robot, states: Mapping[str, Mapping[str, float]], threshold: float = SIGMA_MIN
+    robot: Robot,
+    states: Mapping[str, Mapping[str, float]],
+    pairs: np.ndarray | None = None,
+    threshold: float = SIGMA_MIN,
+    clearance: float = CLEARANCE,
 ) -> tuple[str, np.ndarray] | None:
-    """The first group state that sets every joint of ``robot`` within its limits and is
-    not singular: ``(name, q)``, or None."""
+    """The first group state that sets every joint of ``robot`` within its limits, is not
+    singular and keeps ``pairs`` (default ``robot.self_pairs``) ``clearance`` (m) apart:
+    ``(name, q)``, or None."""
+    pairs = robot.self_pairs if pairs is None else pairs
     for name, vals in states.items():
         if not all(j in vals for j in robot.joint_names):
             continue
@@ -99,7 +109,7 @@ def group_state_home(
         if not np.all(np.isfinite(q)) or not robot.within_limits(q, 1e-9):
             continue
         q = np.clip(q, robot.lower, robot.upper)
-        if sigma_min(robot, q) >= threshold:
+        if _ok(robot, q, pairs, threshold, clearance):
             return name, q
     return None
 
@@ -165,7 +175,7 @@ def choose_home(
         if q.shape != (robot.n,) or not np.all(np.isfinite(q)):
             raise ModelError(f"home: must be {robot.n} finite angles (rad)")
         return q, "given"
-    got = group_state_home(robot, states)
+    got = group_state_home(robot, states, pairs)
     if got is not None:
         return got[1], f"SRDF group_state {got[0]!r}"
     q = search_home(robot, pairs, seed=seed)
