@@ -10,6 +10,7 @@ Units: m, rad, s.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import warnings
 from pathlib import Path
@@ -71,7 +72,8 @@ def build(robot: rd.Robot, seconds: float) -> tuple[rd.Controller, rd.MovingObst
 
 
 def run_arm(name: str, seconds: float, out: str | Path, dt: float = 0.01) -> dict[str, float]:
-    """Load the arm, run it for ``seconds`` s, write ``out/replay.html``; returns the
+    """Load the arm, run it for ``seconds`` s, write ``out/replay.html`` and
+    ``out/summary.json``; returns the
     largest tool error (m) and the closest approaches to the ball and to itself (m)."""
     robot = rd.robots.arm(name)
     print(format_report(robot).splitlines()[-1])
@@ -90,6 +92,7 @@ def run_arm(name: str, seconds: float, out: str | Path, dt: float = 0.01) -> dic
         "min_dmin_self_m": float(np.min(c["dmin_self"])),
         "steps": float(len(result)),
     }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
     print(
         f"{name}: {len(result)} steps, max tool error {summary['max_ep_norm_m'] * 1e3:.1f} mm, "
         f"closest to the ball {summary['min_dmin_obstacle_m'] * 1e3:.0f} mm, "

@@ -1,5 +1,7 @@
-"""Tiago's arm (above its prismatic torso lift) from example-robot-data: the tool tracks a circle while a ball moves in on the
-elbow; writes out/tiago_arm/replay.html (open it in a browser, or `redundancy view out/tiago_arm`).
+"""Tiago's arm (above its prismatic torso lift) from example-robot-data.
+
+The tool tracks a circle while a ball moves in on the elbow; writes out/tiago_arm/replay.html
+(open it in a browser, or `redundancy view out/tiago_arm`).
 
     python examples/tiago_arm.py [--seconds 6] [--out out/tiago_arm]
 """

@@ -1,5 +1,7 @@
-"""UR5 from example-robot-data: the tool tracks a circle while a ball moves in on the
-elbow; writes out/ur5/replay.html (open it in a browser, or `redundancy view out/ur5`).
+"""UR5 from example-robot-data.
+
+The tool tracks a circle while a ball moves in on the elbow; writes out/ur5/replay.html
+(open it in a browser, or `redundancy view out/ur5`).
 
     python examples/ur5.py [--seconds 6] [--out out/ur5]
 """

@@ -1,5 +1,7 @@
-"""UFactory xArm7 from example-robot-data: the tool tracks a circle while a ball moves in on the
-elbow; writes out/xarm7/replay.html (open it in a browser, or `redundancy view out/xarm7`).
+"""UFactory xArm7 from example-robot-data.
+
+The tool tracks a circle while a ball moves in on the elbow; writes out/xarm7/replay.html
+(open it in a browser, or `redundancy view out/xarm7`).
 
     python examples/xarm7.py [--seconds 6] [--out out/xarm7]
 """

@@ -1,11 +1,11 @@
 """Every example runs (briefly: REDUNDANCY_EXAMPLE_SECONDS), writes its replay, and the arm
 examples keep clear of the ball and of themselves while tracking; the tour notebook runs."""
 
+import json
 import runpy
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -30,15 +30,13 @@ def test_arm_example_runs_and_writes_a_replay(arm, short, monkeypatch, capsys):
         robots.example_robot_data_dir()
     except ModelError:
         pytest.skip("example-robot-data is not installed")
-    import arm_demo
-
     monkeypatch.setattr(sys, "argv", [f"{arm}.py", "--out", str(short / arm)])
     runpy.run_path(str(EXAMPLES / f"{arm}.py"), run_name="__main__")
     out = capsys.readouterr().out
     assert f"{arm}: 151 steps" in out
     html = (short / arm / "replay.html").read_text()
     assert "<html" in html.lower() and len(html) > 10_000
-    s = arm_demo.run_arm(arm, 1.5, short / "again")
+    s = json.loads((short / arm / "summary.json").read_text())
     assert s["steps"] == 151
     assert s["min_dmin_obstacle_m"] > 0.0 and s["min_dmin_self_m"] > 0.0
     assert s["max_ep_norm_m"] < 0.08  # m; the 6-DOF arms give way to the ball
@@ -60,4 +58,3 @@ def test_tour_notebook_runs(short):
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.output_type == "error"]
     assert any("image/png" in o.get("data", {}) for o in outputs)  # a plot inline
-    assert np.isfinite(len(outputs))
