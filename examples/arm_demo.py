@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import redundancy as rd
+from redundancy.model.home import StartWarning, warn_start
 from redundancy.model.pairs import format_report
 from redundancy.outputs.artifacts import replay_data
 from redundancy.outputs.replay import write_replay
@@ -79,8 +80,8 @@ def run_arm(name: str, seconds: float, out: str | Path, dt: float = 0.01) -> dic
     print(format_report(robot).splitlines()[-1])
     ctrl, _ = build(robot, seconds)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", category=rd.model.home.StartWarning)
-        rd.model.home.warn_start(robot, robot.home)  # a checked start: must not warn
+        warnings.simplefilter("error", category=StartWarning)
+        warn_start(robot, robot.home)  # a checked start: raises if it would warn
     result = rd.simulate(ctrl, robot.home, seconds, dt)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
