@@ -31,7 +31,8 @@ def main() -> None:
         axis=1,
     )
     path = rd.Path.waypoints(times, pts, [T0[:3, :3]] * len(times))
-    ball = rd.MovingObstacle(rd.geometry.Sphere([0.0, 0.5, 0.65], 0.07), soi_margin=0.05)
+    centre = np.array([0.0, 0.5, 0.65])  # m
+    ball = rd.MovingObstacle(rd.geometry.Sphere(centre, 0.07), soi_margin=0.05)
     ctrl = rd.Controller(
         robot,
         [

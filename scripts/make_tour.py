@@ -21,12 +21,13 @@ Configuration control of a redundant arm by weighted damped least squares (Patel
 Sec. 3.3): an arm from a URDF, its collision pairs and start, a controller with tracking,
 joint-limit, obstacle and self-collision tasks, a simulated run, plots and a 3D replay.
 Units everywhere: m, rad, s."""),
-    ("code", """import numpy as np
+    ("code", """%matplotlib inline
 import matplotlib.pyplot as plt
+import numpy as np
+
 import redundancy as rd
 from redundancy.model.home import sigma_min
-from redundancy.model.pairs import print_report
-%matplotlib inline"""),
+from redundancy.model.pairs import print_report"""),
     ("md", """## An arm from example-robot-data
 
 `rd.robots.arm(name)` loads the URDF (and SRDF) of an installed example-robot-data arm; no
@@ -42,7 +43,8 @@ angular rows in rad/s per rad/s of the joints). `robot.home` is a checked start:
 singular (σ_min of the scaled Jacobian) and outside self contact."""),
     ("code", """T0 = robot.fk(robot.home)
 J = robot.jacobian(robot.home)
-print("tool at", T0[:3, 3].round(3), "m; J is", J.shape, "; sigma_min", round(sigma_min(robot, robot.home), 3))"""),
+s = sigma_min(robot, robot.home)
+print("tool at", T0[:3, 3].round(3), "m; J is", J.shape, "; sigma_min", round(s, 3))"""),
     ("md", """## The same arm from a URDF string
 
 A ROS 2 `robot_description` is URDF text: `Robot.from_urdf` takes it as it takes a path or a
@@ -55,7 +57,8 @@ print(np.abs(same.fk(robot.home) - T0).max(), "m between the two tool poses")"""
     ("md", """## A controller: follow a line, keep away from a ball that comes closer
 
 Weights are per m² for positions and per rad² for orientations (W of eq. 3.3.7)."""),
-    ("code", """path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.0, 0.15, -0.1], T0[:3, :3], 3.0)
+    ("code", """p0, R0 = T0[:3, 3], T0[:3, :3]
+path = rd.Path.linear(p0, R0, p0 + [0.0, 0.15, -0.1], R0, 3.0)
 ball = rd.MovingObstacle(rd.geometry.Sphere(T0[:3, 3] + [0.0, 0.35, 0.05], 0.05),
                          soi_margin=0.08, motion=rd.Linear([0.0, -0.05, 0.0]), name="ball")
 ctrl = rd.Controller(robot, [
@@ -70,15 +73,18 @@ c = result.columns
 print(len(result), "steps; max tool error", round(1e3 * c["ep_norm"].max(), 2), "mm;",
       "closest to the ball", round(1e3 * c["dmin_obstacle"].min(), 1), "mm")"""),
     ("code", """fig, ax = plt.subplots(1, 2, figsize=(10, 3))
-ax[0].plot(c["t"], 1e3 * c["ep_norm"]); ax[0].set(xlabel="t (s)", ylabel="|e_P| (mm)")
+ax[0].plot(c["t"], 1e3 * c["ep_norm"])
+ax[0].set(xlabel="t (s)", ylabel="|e_P| (mm)")
 ax[1].plot(c["t"], 1e3 * c["dmin_obstacle"], label="ball")
 ax[1].plot(c["t"], 1e3 * c["dmin_self"], label="self")
-ax[1].set(xlabel="t (s)", ylabel="distance (mm)"); ax[1].legend()
+ax[1].set(xlabel="t (s)", ylabel="distance (mm)")
+ax[1].legend()
 plt.tight_layout()"""),
     ("md", """## A 3D replay
 
 The same file `redundancy run` writes: open `tour_out/replay.html` in a browser."""),
     ("code", """from pathlib import Path
+
 from redundancy.outputs.artifacts import replay_data
 from redundancy.outputs.replay import write_replay
 
@@ -96,7 +102,8 @@ for k in range(100):
     qd = ctrl.step(q, t)
     kept.append(qd.copy())
     q += 0.01 * qd
-print(np.array(kept).shape, "rates kept; error now", round(1e3 * ctrl.value("ep_norm"), 3), "mm")"""),
+err = 1e3 * ctrl.value("ep_norm")
+print(np.array(kept).shape, "rates kept; error now", round(err, 3), "mm")"""),
 ]
 
 

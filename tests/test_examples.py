@@ -58,3 +58,13 @@ def test_tour_notebook_runs(short):
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.output_type == "error"]
     assert any("image/png" in o.get("data", {}) for o in outputs)  # a plot inline
+
+
+def test_mypy_passes_on_the_examples(monkeypatch):
+    """The package's type hints (py.typed) are precise enough for user code like the
+    examples."""
+    api = pytest.importorskip("mypy.api")
+    root = EXAMPLES.parent
+    monkeypatch.setenv("MYPYPATH", str(root / "src"))
+    out, err, code = api.run([str(EXAMPLES), "--cache-dir", str(root / ".mypy_cache")])
+    assert code == 0, out + err

@@ -72,12 +72,11 @@ class Scenario:
         )
 
 
-def _urdf_file(t: Table, key: str, base_dir: FsPath, dirs: list[str]) -> FsPath:
+def _urdf_file(f: str, base_dir: FsPath, dirs: list[str]) -> FsPath:
     """A URDF/SRDF named in the robot table: ``package://pkg/...`` (resolved as mesh
     URIs are, from the scenario's folder), absolute, or relative to the scenario file."""
     from .model.urdf import resolve_uri
 
-    f = t.string(key)
     if f.startswith("package://"):
         return resolve_uri(f, base_dir, dirs)
     return FsPath(f) if FsPath(f).is_absolute() else base_dir / f
@@ -99,19 +98,19 @@ def _robot(value, where: str, base_dir: FsPath) -> Robot:
             from .model.urdf import load_urdf_robot
         except ImportError:
             raise ScenarioError(f"{where}.urdf: URDF support is not installed") from None
+        f, srdf = t.string("urdf"), t.string("srdf") if t.has("srdf") else None
         dirs = t.raw("package_dirs", [])
         if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
             raise ScenarioError(f"{where}.package_dirs: must be a list of directory names")
         dirs = [str(base_dir / d) for d in dirs]
         try:
-            srdf = _urdf_file(t, "srdf", base_dir, dirs) if t.has("srdf") else None
             robot = load_urdf_robot(
-                _urdf_file(t, "urdf", base_dir, dirs),
+                _urdf_file(f, base_dir, dirs),
                 base_link=t.string("base_link"),
                 tip_link=t.string("tip_link"),
                 package_dirs=dirs,
                 bodies=t.raw("bodies", None),
-                srdf=srdf,
+                srdf=None if srdf is None else _urdf_file(srdf, base_dir, dirs),
             )
         except RedundancyError as exc:
             raise ScenarioError(f"{where}: {exc}") from None
