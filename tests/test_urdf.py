@@ -568,3 +568,29 @@ def test_scenario_names_urdf_and_srdf_relative_or_as_package(tmp_path):
     raw["robot"]["urdf"] = "package://nopkg/arm.urdf"
     with pytest.raises(ScenarioError, match=r"^robot: cannot resolve 'package://nopkg/arm.urdf'"):
         build_scenario(raw, base_dir=tmp_path)
+
+
+# ----------------------------------------------------------------------------- start checks
+def test_a_run_that_starts_singular_or_in_contact_warns():
+    import warnings
+
+    from redundancy.model.home import StartWarning, sigma_min, warn_start
+    from redundancy.model.pairs import pair_distances, sample_configurations
+
+    _erd()
+    raw = {"robot": "ur5", "duration": 0.02, "initial": {"q": [0.0] * 6}}
+    sc = build_scenario(raw)
+    # UR5 stretched out at zero: the wrist axes line up; sigma_min from numpy's SVD
+    J = sc.robot.jacobian(np.zeros(6))
+    assert np.linalg.svd(J, compute_uv=False)[-1] < 1e-9
+    with pytest.warns(StartWarning, match=r"^ur5: the run starts near a singularity"):
+        sc.run()
+    r = sc.robot
+    contact = next(q for q in sample_configurations(r, 500, seed=5)
+                   if pair_distances(r, q, r.self_pairs).min() < -1e-3
+                   and sigma_min(r, q) > 0.1)
+    with pytest.warns(StartWarning, match=r"in self contact \(.+ overlap by [0-9.]+ mm\)"):
+        warn_start(r, contact)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert warn_start(r, r.home) == []
