@@ -124,6 +124,8 @@ def log_names(n: int) -> list[str]:
             "qd_norm",
             "n_active",
             "penetration",
+            "relaxed",
+            "n_limits",
         ]
     )
 
@@ -147,6 +149,8 @@ _DIAG_SLICES = (
     (L.D_QDN, 1),
     (L.D_NACT, 1),
     (L.D_PEN, 1),
+    (L.D_RELAX, 1),  # QP mode: largest relaxation of a hard limit (m/s or rad/s), else 0
+    (L.D_NLIM, 1),  # QP mode: hard limits active at the solution, else 0
 )
 
 
