@@ -18,19 +18,52 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def plot_series(t, series, ylabel: str, title: str, path, *, labels=None, hlines=None) -> Path:
-    """One panel: each of ``series`` against time ``t`` (s)."""
-    fig, ax = plt.subplots(figsize=(5.2, 3.4))
+def _coincides(a, b) -> bool:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        return False
+    scale = max(np.nanmax(np.abs(np.where(np.isfinite(b), b, np.nan)), initial=0.0), 1e-12)
+    return bool(np.allclose(a, b, rtol=0.0, atol=1e-3 * scale, equal_nan=True))
+
+
+def plot_series(t, series, ylabel: str, title: str, path, *, labels=None, hlines=None,
+                note: str | None = None, logy: bool = False) -> Path:
+    """One panel: each of ``series`` against time ``t`` (s).
+
+    A curve that lies on an earlier one (within 0.1 % of its range) is drawn dashed with
+    sparse markers and labelled "(on <earlier>)", so that every legend entry stays visible;
+    ``note`` is printed under the axes; ``logy`` draws a log y axis."""
+    fig, ax = plt.subplots(figsize=(5.6, 3.7 if note else 3.4))
+    n = len(t)
+    markers = "os^dv<>"
     for k, y in enumerate(series):
-        ax.plot(t, y, lw=1.4, label=None if labels is None else labels[k])
+        lab = None if labels is None else labels[k]
+        same = [j for j in range(k) if _coincides(y, series[j])]
+        if same:
+            j = same[0]
+            if lab is not None and labels is not None:
+                lab = f"{lab} (on {labels[j]})"
+            ax.plot(t, y, lw=1.2, ls="--", marker=markers[k % len(markers)],
+                    markevery=(k * max(n // 40, 1), max(n // 12, 1)), ms=5, mfc="none",
+                    label=lab)
+        else:
+            ax.plot(t, y, lw=1.4, label=lab)
     for k, (y, lab) in enumerate(hlines or []):
         ax.axhline(y, color="k", ls=("--", ":", "-.")[k % 3], lw=1, label=lab)
+    if logy:
+        ax.set_yscale("log")
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     if labels or hlines:
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7.5)
+    if note:
+        fig.text(0.01, 0.01, note, fontsize=6.5, wrap=True, va="bottom")
+        fig.tight_layout(rect=(0, 0.09, 1, 1))
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return Path(path)
     return _save(fig, Path(path))
 
 
