@@ -1,4 +1,5 @@
-"""The book's qualitative claims (Sec. 3.3, Figures 3.12-3.15) on the REDIESTRO stand-in."""
+"""The book's qualitative claims (Sec. 3.3, Figures 3.12-3.15) on the REDIESTRO stand-in
+(the full claims table, recomputed from the logs: tests/test_claims.py)."""
 
 import numpy as np
 import pytest
@@ -57,6 +58,8 @@ def test_reproduce_writes_figures_and_summary(tmp_path):
         "summary.json",
     ):
         assert (tmp_path / name).stat().st_size > 100
-    assert all(r["holds"] for r in report["rows"])
+    # Fig. 3.12 (a-c) hold; (d)'s magnitude is 25x the book's (a gain it does not give)
+    assert [r["verdict"] for r in report["rows"]] == ["holds", "holds", "holds", "partly"]
+    assert report["headline"] == {"holds": 3, "partly": 1, "does not hold": 0}
     with pytest.raises(rd.InputError, match="unknown figure"):
         reproduce(tmp_path, only=["9.99"])

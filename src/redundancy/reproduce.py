@@ -235,9 +235,11 @@ def fig_3_12(runs, out: Path):
              why=f"A gain the book does not give: with W_O = 10 I, W_v = I and our "
                  f"K_pO = {k_o:g} 1/s the damping alone leaves a lag of at least "
                  f"{bound:.1e} rad on any 7-joint arm (‖J_O‖_F² = 7), above the book's "
-                 f"√3 × 5e-4. The book's magnitude needs K_pO of about 100 1/s or more; that "
-                 f"gain would raise Fig. 3.13's position errors to about 30 mm against the "
-                 f"book's few mm, so every book run keeps K = 10 1/s (docs/rediestro.md)."),
+                 f"√3 × 5e-4. K_pO = 150 1/s would bring ours to 9e-4 rad, but one gain "
+                 f"that high for position too takes Fig. 3.12(a) more than 20× under the "
+                 f"book's ±6e-3 m: the two panels imply different gains, so every book run "
+                 f"keeps "
+                 f"K = 10 1/s (docs/rediestro.md)."),
     ]
     return files, rows
 
