@@ -70,7 +70,8 @@ def main() -> None:
                   f"{c['wv'].min():.2f}..{c['wv'].max():.2f}, max e_P "
                   f"{c['ep_norm'].max() * 1e3:.1f} mm")
 
-    print("Fig. 3.17: the object's speed (start 2.5 s of travel before y = 500 mm)")
+    print("Fig. 3.17: the object's speed (start 2.5 s of travel before y = 500 mm);"
+          " rad/s")
     for v in (200.0, 150.0, 100.0):
         out = []
         for name in ("fig3_17_w1e-2", "fig3_17_w1e-4", "fig3_17_w1e-5", "moca_smooth"):
@@ -80,9 +81,11 @@ def main() -> None:
                 ob["motion"]["velocity"][1] = -v
 
             c = run(name, edit)
+            k = int(np.argmax(c["n_active"] > 0))  # the step the object enters the SOI
+            jump = abs(c["qd_norm"][k] - c["qd_norm"][k - 1])
             out.append(f"{name.split('_')[-1]}: min d {np.nanmin(c['dmin_obstacle']) * 1e3:5.1f}"
-                       f" mm, max |q_dot| {c['qd_norm'].max():.2f}")
-        print(f"  {v:3.0f} mm/s  " + "; ".join(out))
+                       f" mm, max |q_dot| {c['qd_norm'].max():.2f}, entry jump {jump:.2f}")
+        print(f"  {v:3.0f} mm/s  " + ";\n            ".join(out))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -31,18 +32,25 @@ def plot_series(t, series, ylabel: str, title: str, path, *, labels=None, hlines
     """One panel: each of ``series`` against time ``t`` (s).
 
     A curve that lies on an earlier one (within 0.1 % of its range) is drawn dashed with
-    sparse markers and labelled "(on <earlier>)", so that every legend entry stays visible;
-    ``note`` is printed under the axes; ``logy`` draws a log y axis."""
-    fig, ax = plt.subplots(figsize=(5.6, 3.7 if note else 3.4))
+    sparse markers and labelled "(on <earlier>)", so that every legend entry stays visible.
+    With more than three legend entries, or a ``note``, the legend goes under the axes (it
+    then hides no curve) and ``note`` under it; ``logy`` draws a log y axis."""
+    entries = (len(labels) if labels else 0) + len(hlines or [])
+    below = entries > 3 or bool(note)
+    rows = (entries + 1) // 2 if below else 0
+    note_lines = textwrap.wrap(note, 95) if note else []
+    extra = 0.22 * rows + 0.14 * len(note_lines) + (0.1 if below else 0)
+    fig, (ax, lax) = plt.subplots(2, 1, figsize=(5.6, 3.4 + extra), layout="constrained",
+                                  height_ratios=[3.4, max(extra, 1e-3)])
+    lax.axis("off")
     n = len(t)
-    markers = "os^dv<>"
+    markers = "ods^v<>"
     for k, y in enumerate(series):
         lab = None if labels is None else labels[k]
         same = [j for j in range(k) if _coincides(y, series[j])]
         if same:
-            j = same[0]
-            if lab is not None and labels is not None:
-                lab = f"{lab} (on {labels[j]})"
+            if lab is not None:
+                lab = f"{lab} (on {labels[same[0]]})"
             ax.plot(t, y, lw=1.2, ls="--", marker=markers[k % len(markers)],
                     markevery=(k * max(n // 40, 1), max(n // 12, 1)), ms=5, mfc="none",
                     label=lab)
@@ -56,15 +64,18 @@ def plot_series(t, series, ylabel: str, title: str, path, *, labels=None, hlines
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    if labels or hlines:
-        ax.legend(fontsize=7.5)
-    if note:
-        fig.text(0.01, 0.01, note, fontsize=6.5, wrap=True, va="bottom")
-        fig.tight_layout(rect=(0, 0.09, 1, 1))
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return Path(path)
-    return _save(fig, Path(path))
+    if entries and below:
+        h, lab = ax.get_legend_handles_labels()
+        lax.legend(h, lab, loc="upper center", ncol=2, fontsize=7.5, frameon=False,
+                   borderaxespad=0.0)
+    elif entries:
+        ax.legend(fontsize=8)
+    if note_lines:
+        lax.text(0.5, 0.0, "\n".join(note_lines), fontsize=6.5, ha="center", va="bottom",
+                 transform=lax.transAxes)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
 
 
 def plot_run(result, out_dir, *, length_unit: str = "m", prefix: str = "") -> list[Path]:
