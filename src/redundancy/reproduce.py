@@ -552,7 +552,7 @@ def _markdown(rows) -> str:
         "Book numbers: Patel & Shadpey, Sec. 3.3, on the real REDIESTRO. Ours: the stand-in "
         "arm of docs/rediestro.md. Each figure's weights are in the units its scenario file "
         "states (Figure 3.12: metres; Figures 3.13-3.17: millimetres, the reading under which "
-        "the book's error magnitudes come out, docs/scenarios.md), converted to SI by "
+        "the book's error magnitudes come out, docs/rediestro.md), converted to SI by "
         "W[SI] = 1e6 W[mm]. A check ✓ passes, ✗ fails; a magnitude passes when ours/book "
         f"lies within {FACTOR:g}× (docs/rediestro.md, \"How the claims are checked\"). "
         "Verdict: holds (every check), partly (some), does not hold (none).",
