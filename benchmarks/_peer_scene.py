@@ -95,15 +95,70 @@ class Scene:
         return np.asarray(p), np.asarray(R)
 
 
-def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None) -> Scene:
+def make_scene(obstacles=OBSTACLES, robot: rd.Robot | None = None, offset=OFFSET,
+               yaw: float = YAW) -> Scene:
+    """The Panda (or ``robot``), a path from home to home + ``offset`` (m) turning ``yaw``
+    (rad) about world z over T_PATH, and ``obstacles``: (centre at t = 0, velocity) pairs."""
     robot = rd.robots.panda() if robot is None else robot
     T0 = robot.fk(robot.home)
-    p1 = T0[:3, 3] + OFFSET
-    R1 = rot_z(YAW)[:3, :3] @ T0[:3, :3]
+    p1 = T0[:3, 3] + np.asarray(offset, float)
+    R1 = rot_z(yaw)[:3, :3] @ T0[:3, :3]
     path = rd.Path.linear(T0[:3, 3], T0[:3, :3], p1, R1, T_PATH)
     starts = np.array([o[0] for o in obstacles], dtype=float).reshape(-1, 3)
     vels = np.array([o[1] for o in obstacles], dtype=float).reshape(-1, 3)
     return Scene(robot, path, starts, vels)
+
+
+def _nominal_qs(scene: Scene, steps: int, every: int) -> list[tuple[float, np.ndarray]]:
+    """(t, q) every ``every`` steps of our controller tracking the scene's path with no
+    obstacle task."""
+    bare = Scene(scene.robot, scene.path, np.zeros((0, 3)), np.zeros((0, 3)))
+    ctrl = ours_controller(bare)
+    q = scene.robot.home.copy()
+    out = []
+    for k in range(steps):
+        if k % every == 0:
+            out.append((k * DT, q.copy()))
+        q = q + DT * ctrl.step(q, k * DT)
+    return out
+
+
+def near_obstacles(count: int = 16, seed: int = 3, band=(0.02, 0.06), speed: float = 0.05,
+                   steps: int = 300) -> tuple:
+    """``count`` balls (radius OBST_RADIUS) drifting at ``speed`` m/s in random directions,
+    each of which the arm, tracking the default path with no avoidance, passes within
+    ``band`` (m) of: all of them near the arm, none through it. Deterministic (``seed``)."""
+    scene = make_scene(())
+    nominal = [(t, scene.robot.bodies_world(q)) for t, q in _nominal_qs(scene, steps, 5)]
+    rng = np.random.default_rng(seed)
+    picked = []
+    while len(picked) < count:
+        c = rng.uniform([-0.5, -0.5, 0.05], [0.7, 0.7, 1.1])
+        v = rng.normal(size=3)
+        v *= speed / np.linalg.norm(v)
+        d = np.inf
+        for t, W in nominal:
+            ball = np.array([0.0, *(c + t * v), *(c + t * v), OBST_RADIUS])
+            d = min(d, min(prim_distance(W[j], ball)[0] for j in range(W.shape[0])))
+            if d < band[0]:
+                break
+        if band[0] <= d <= band[1]:
+            picked.append((c, v))
+    return tuple(picked)
+
+
+SELF_OFFSET = np.array([-0.25, -0.2, -0.4])  # m: folds the arm onto itself (see SCENES)
+
+SCENES = {
+    # name: (what it is, builder)
+    "two-balls": ("the default: two balls at 0.2 m/s cross the path (docs/peers.md)",
+                  lambda: make_scene()),
+    "16-balls": ("16 balls drifting at 0.05 m/s, each passing 0.02-0.06 m from the arm "
+                 "(near_obstacles)", lambda: make_scene(near_obstacles())),
+    "self": ("no obstacles; the hand moves 0.25 m back, 0.2 m aside and 0.4 m down, which "
+             "folds the arm: up to 7 self pairs inside the 0.04 m margin",
+             lambda: make_scene((), offset=SELF_OFFSET, yaw=0.0)),
+}
 
 
 # ---------------------------------------------------------------- this library

@@ -2,11 +2,16 @@
 
     python benchmarks/bench_step.py [--calls 20000] [--repeats 7]
 
-Cases (REDIESTRO stand-in and Panda): pose tasks only (diagnostics off), pose with
-diagnostics (condition numbers, self distances), and the full step (pose + JLA + two moving
-obstacles + all self pairs). Reports the median and p99 of per-call time in microseconds,
-and the plain-numpy reference solve of the same math for the ratio. Also the cold start of
-``redundancy run`` (numba compiling vs loading its cache). Numbers go in docs/performance.md.
+Cases (``CASES``, on the REDIESTRO stand-in and the Panda): pose tasks only (diagnostics
+off), pose with the default diagnostics (condition number, self distances), the full step
+(pose + JLA + two moving obstacles + all self pairs) with diagnostics off and on (the
+difference is the condition number: the self distances are computed for the task anyway).
+Reports the median and p99 of per-call time in microseconds, and the plain-numpy reference
+solve of the same math for the ratio. Also the cold start of ``redundancy run`` (numba
+compiling vs loading its cache). Numbers go in docs/performance.md.
+
+Adding a case (or a solver mode) is one entry in ``CASES``: a name, whether the task set is
+the full one, and the keyword arguments of ``rd.Controller``.
 """
 
 from __future__ import annotations
@@ -53,6 +58,15 @@ def tasks_for(robot, case: str):
     return tasks
 
 
+CASES = [
+    # (name, full task set?, Controller keyword arguments)
+    ("pose", False, {"diagnostics": False}),
+    ("pose+diag", False, {"diagnostics": True}),
+    ("full-nodiag", True, {"diagnostics": False}),
+    ("full", True, {"diagnostics": True}),
+]
+
+
 def time_calls(fn, calls: int, repeats: int) -> np.ndarray:
     """Per-call times (us): ``repeats`` batches of ``calls``, each timed call by call in
     chunks of 10 to keep the clock's own cost small."""
@@ -66,9 +80,9 @@ def time_calls(fn, calls: int, repeats: int) -> np.ndarray:
     return np.array(out)
 
 
-def bench_case(robot, case: str, calls: int, repeats: int) -> dict:
-    tasks = tasks_for(robot, case)
-    ctrl = rd.Controller(robot, tasks, rd.FixedDamping(1.0), diagnostics=case != "pose")
+def bench_case(robot, case: str, full: bool, kwargs: dict, calls: int, repeats: int) -> dict:
+    tasks = tasks_for(robot, "full" if full else "pose")
+    ctrl = rd.Controller(robot, tasks, rd.FixedDamping(1.0), **kwargs)
     q = robot.home + 0.05
     ctrl.update_obstacles(0.5)
     for _ in range(2000):
@@ -118,15 +132,15 @@ def main() -> None:
     args = ap.parse_args()
     rows = []
     for robot in (rd.robots.rediestro(), rd.robots.panda()):
-        for case in ("pose", "pose+diag", "full"):
-            rows.append(bench_case(robot, case, args.calls, args.repeats))
+        for case, full, kwargs in CASES:
+            rows.append(bench_case(robot, case, full, kwargs, args.calls, args.repeats))
     print(
-        f"{'robot':10} {'case':10} {'median us':>10} {'p99 us':>8} {'numpy us':>10} "
-        f"{'ratio':>7} {'pairs':>6} {'active':>6}"
+        f"{time.strftime('%Y-%m-%d')}\n{'robot':10} {'case':12} {'median us':>10} "
+        f"{'p99 us':>8} {'numpy us':>10} {'ratio':>7} {'pairs':>6} {'active':>6}"
     )
     for r in rows:
         print(
-            f"{r['robot']:10} {r['case']:10} {r['median']:10.2f} {r['p99']:8.2f} "
+            f"{r['robot']:10} {r['case']:12} {r['median']:10.2f} {r['p99']:8.2f} "
             f"{r['numpy']:10.0f} {r['numpy'] / r['median']:7.0f} {r['pairs']:6d} {r['active']:6d}"
         )
     if not args.no_cold:

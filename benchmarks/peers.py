@@ -1,18 +1,23 @@
-"""The same Panda scene in this library, in pink and in mink, side by side.
+"""This library, pink and mink on the same Panda scenes, side by side.
 
-    python benchmarks/peers.py [--steps N] [--repeats R] [--skip-pink] [--skip-mink]
-                               [--skip-scaling]
+    python benchmarks/peers.py [--scenes two-balls 16-balls self] [--steps N] [--repeats R]
+                               [--skip-pink] [--skip-mink] [--skip-scaling]
 
-The scene (benchmarks/_peer_scene.py): the Panda from its modified DH table with its nine
-capsule/sphere bodies, a pose task from the home pose to home + [0.15, 0.2, -0.1] m with a
-90 deg turn about z over 2 s then hold, joint limits, two spheres (r = 0.07 m) moving on
-straight lines at 0.2 m/s past the arm, and the robot's self pairs; dt = 0.01 s. Each
-library steps along the path in this one process; obstacles are moved between steps. The
-timed region is one controller step: ours ``Controller.step``; pink and mink their
-``Configuration.update`` (their kinematics and distances) + ``set_target`` + ``solve_ik``
-(daqp). Quality is measured the same way for all three on the configurations each
-produced. Then the scaling of our step with the number of obstacles and of self pairs,
-with a linear fit and a plot in benchmarks/out/scaling.png. Numbers: docs/peers.md.
+The scenes (benchmarks/_peer_scene.py, ``SCENES``): the Panda from its modified DH table with
+its nine capsule/sphere bodies, a pose task from the home pose over 2 s then hold, joint
+limits, the robot's self pairs, and moving balls (r = 0.07 m); dt = 0.01 s. "two-balls": two
+balls cross the path at 0.2 m/s; "16-balls": 16 balls drift near the arm; "self": no balls,
+a path that folds the arm onto itself. Each library steps along the path in this one
+process. Timed per step: the step alone (ours ``Controller.step``; pink and mink their
+``Configuration.update`` + ``set_target`` + ``solve_ik`` with daqp), the obstacle update
+before it, and the loop as a user writes it (update + step). Quality is measured the same
+way for all on the configurations each produced. Then the scaling of our step with the
+number of obstacles and of self pairs (two-balls scene), with a linear fit and a plot in
+benchmarks/out/scaling.png. Numbers: docs/peers.md.
+
+Adding a solver is one entry in ``RUNNERS``: a name, the modules it needs, and a factory
+``(scene, steps, args) -> runner`` whose runner has ``reset()``, ``move_obstacles(t)`` and
+``step(q, k) -> q_dot``.
 """
 
 from __future__ import annotations
@@ -54,6 +59,17 @@ class Ours:
 
     def step(self, q: np.ndarray, k: int) -> np.ndarray:
         return self.ctrl.step(q, k * S.DT)
+
+
+class OursMove(Ours):
+    """Ours, obstacles fed as a sensor would: ``move_obstacle(k, position, velocity)``."""
+
+    name = "redundancy/move"
+
+    def move_obstacles(self, t: float) -> None:
+        for k, (c, v) in enumerate(zip(self.scene.centres(t), self.scene.velocities,
+                                       strict=True)):
+            self.ctrl.move_obstacle(k, c, v)
 
 
 class Pink:
@@ -169,6 +185,29 @@ class Mink:
         self.frame.set_target(self.targets[k])
         return self.mink.solve_ik(self.conf, self.tasks, S.DT, "daqp", damping=S.W_V,
                                   limits=self.limits)
+
+
+@dataclasses.dataclass
+class RunnerSpec:
+    """One row of the tables: ``make(scene, steps, args)`` builds the runner; ``needs`` are
+    the modules it imports (a missing one skips the row, with a message)."""
+
+    name: str
+    needs: tuple[str, ...]
+    make: object
+    family: str = ""  # "pink" / "mink": --skip-pink / --skip-mink drop the row
+
+
+RUNNERS = [
+    RunnerSpec("redundancy", (), lambda scene, steps, args: Ours(scene)),
+    RunnerSpec("redundancy/move", (), lambda scene, steps, args: OursMove(scene)),
+    RunnerSpec("pink", ("pink", "qpsolvers", "daqp"),
+               lambda scene, steps, args: Pink(scene, steps), "pink"),
+    RunnerSpec("pink-8", ("pink", "qpsolvers", "daqp"),
+               lambda scene, steps, args: Pink(scene, steps, n_pairs=args.pink_pairs), "pink"),
+    RunnerSpec("mink", ("mink", "mujoco", "daqp"),
+               lambda scene, steps, args: Mink(scene, steps), "mink"),
+]
 
 
 def run_path(runner, scene: S.Scene, steps: int):
@@ -376,8 +415,65 @@ def available(module: str) -> bool:
     return True
 
 
+def run_scene(name: str, scene: S.Scene, specs: list, args) -> dict:
+    """Time and measure every runner of ``specs`` on ``scene``; print the two tables."""
+    runners = [spec.make(scene, args.steps, args) for spec in specs]
+    for r in runners:  # one untimed pass each: imports, caches, first-call costs
+        run_path(r, scene, min(args.steps, 20))
+    times = {r.name: [] for r in runners}
+    moves = {r.name: [] for r in runners}
+    results = {}
+    for rep in range(args.repeats):  # interleaved, so load drifts hit all alike
+        for r in runners:
+            ts, qs, qds, failed, mv = run_path(r, scene, args.steps)
+            times[r.name].append(ts)
+            moves[r.name].append(mv)
+            if rep == 0:
+                results[r.name] = S.metrics(scene, qs, qds) | {"failed": failed}
+                np.save(OUT / f"peers_q_{name}_{r.name.replace('/', '_')}.npy", qs)
+    base = float(np.median(np.concatenate(times["redundancy"])))
+    base_loop = float(np.median(np.concatenate(times["redundancy"])
+                                + np.concatenate(moves["redundancy"])))
+    print(f"\nscene {name}: {S.SCENES[name][0]}; {scene.n_obstacles} obstacles, "
+          f"{len(scene.robot.self_pairs)} self pairs")
+    print(f"{args.steps} steps x {args.repeats} repeats. Times (us) over all steps: step = "
+          "ours Controller.step, pink/mink Configuration.update + set_target + solve_ik "
+          "(daqp); update = the obstacle update before it; loop = update + step.")
+    print(f"{'library':16} {'step':>8} {'p99':>8} {'ratio':>7} {'update':>8} {'loop':>8} "
+          f"{'loop p99':>8} {'ratio':>7}")
+    summary = {}
+    for lib, ts in times.items():
+        st, mv = np.concatenate(ts), np.concatenate(moves[lib])
+        loop = st + mv
+        row = {"median_us": float(np.median(st)), "p99_us": float(np.percentile(st, 99)),
+               "obstacle_update_us": float(np.median(mv)),
+               "loop_median_us": float(np.median(loop)),
+               "loop_p99_us": float(np.percentile(loop, 99))}
+        row["ratio"] = row["median_us"] / base
+        row["loop_ratio"] = row["loop_median_us"] / base_loop
+        summary[lib] = row | {k: v for k, v in results[lib].items() if k != "series"}
+        print(f"{lib:16} {row['median_us']:8.1f} {row['p99_us']:8.1f} {row['ratio']:7.1f} "
+              f"{row['obstacle_update_us']:8.1f} {row['loop_median_us']:8.1f} "
+              f"{row['loop_p99_us']:8.1f} {row['loop_ratio']:7.1f}")
+    print("quality on the path, measured alike (our kinematics and distance function): "
+          "errors against the desired pose, distances to the obstacles' surfaces")
+    print(f"{'library':16} {'max ep m':>9} {'ep t>.5s':>9} {'max eo rad':>10} "
+          f"{'min d_obs m':>11} {'min d_self m':>12} {'jl margin':>9} {'|qd|/vmax':>9} "
+          f"{'failed':>6}")
+    for lib in times:
+        m = summary[lib]
+        print(f"{lib:16} {m['max_pos_err']:9.2e} {m['max_pos_err_late']:9.2e} "
+              f"{m['max_ori_err']:10.2e} {m['min_obst_dist']:11.4f} {m['min_self_dist']:12.4f} "
+              f"{m['min_limit_margin']:9.3f} {m['max_speed_ratio']:9.2f} {m['failed']:6d}")
+    nominal = _nominal(scene, args.steps)
+    print(f"(without any avoidance: closest obstacle {nominal['min_obst_dist']:.4f} m, "
+          f"smallest self distance {nominal['min_self_dist']:.4f} m)")
+    return {"summary": summary, "nominal": nominal}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", nargs="+", default=list(S.SCENES), choices=list(S.SCENES))
     ap.add_argument("--steps", type=int, default=300, help="steps per pass (dt = 0.01 s)")
     ap.add_argument("--repeats", type=int, default=10, help="passes along the path per library")
     ap.add_argument("--skip-pink", action="store_true")
@@ -391,79 +487,30 @@ def main() -> None:
     args = ap.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
 
-    scene = S.make_scene()
-    which = set()
-    if not args.skip_pink and available("pink") and available("qpsolvers") \
-            and available("daqp"):
-        which.add("pink")
-    if not args.skip_mink and available("mink") and available("mujoco") \
-            and available("daqp"):
-        which.add("mink")
+    skip = {"pink": args.skip_pink, "mink": args.skip_mink}
+    specs = [sp for sp in RUNNERS if not skip.get(sp.family, False)
+             and all(available(m) for m in sp.needs)]
+    families = {sp.family for sp in specs}
 
-    print(f"python {platform.python_version()}, numpy {version('numpy')}, "
-          f"numba {version('numba')}, redundancy {rd.__version__}, pin {version('pin')}, "
-          f"pin-pink {version('pin-pink')}, mink {version('mink')}, "
+    print(f"{time.strftime('%Y-%m-%d')}: python {platform.python_version()}, "
+          f"numpy {version('numpy')}, numba {version('numba')}, redundancy {rd.__version__}, "
+          f"pin {version('pin')}, pin-pink {version('pin-pink')}, mink {version('mink')}, "
           f"mujoco {version('mujoco')}, daqp {version('daqp')}, "
           f"qpsolvers {version('qpsolvers')}")
-    if which:
-        for lib, (e_fk, e_d) in check_models(scene, which).items():
-            print(f"model check {lib}: max |tip pose - ours| {e_fk:.1e}, "
-                  f"max |distance - ours| {e_d:.1e} m over 30 random q")
+    default = S.make_scene()
+    for lib, (e_fk, e_d) in check_models(default, families & {"pink", "mink"}).items():
+        print(f"model check {lib}: max |tip pose - ours| {e_fk:.1e}, "
+              f"max |distance - ours| {e_d:.1e} m over 30 random q")
 
-    runners = [Ours(scene)]  # warms up numba before anything is timed
-    if "pink" in which:
-        runners.append(Pink(scene, args.steps))
-        runners.append(Pink(scene, args.steps, n_pairs=args.pink_pairs))
-    if "mink" in which:
-        runners.append(Mink(scene, args.steps))
-    for r in runners:  # one untimed pass each: imports, caches, first-call costs
-        run_path(r, scene, min(args.steps, 20))
+    report = {"date": time.strftime("%Y-%m-%d"), "steps": args.steps,
+              "repeats": args.repeats, "scenes": {}}
+    for name in args.scenes:
+        report["scenes"][name] = run_scene(name, S.SCENES[name][1](), specs, args)
 
-    times = {r.name: [] for r in runners}
-    moves = {r.name: [] for r in runners}
-    results = {}
-    for rep in range(args.repeats):  # interleaved, so load drifts hit all alike
-        for r in runners:
-            ts, qs, qds, failed, mv = run_path(r, scene, args.steps)
-            times[r.name].append(ts)
-            moves[r.name].append(mv)
-            if rep == 0:
-                results[r.name] = S.metrics(scene, qs, qds) | {"failed": failed}
-                np.save(OUT / f"peers_q_{r.name}.npy", qs)
-
-    base = np.median(np.concatenate(times["redundancy"]))
-    print(f"\n{args.steps} steps x {args.repeats} repeats, dt = {S.DT} s. Step time (us) over "
-          "all steps: ours Controller.step; pink/mink Configuration.update + set_target + "
-          "solve_ik (daqp). The obstacle update between steps is timed apart.")
-    print(f"{'library':11} {'median':>8} {'p99':>8} {'ratio':>7} {'obst update':>11}")
-    summary = {}
-    for name, ts in times.items():
-        all_ts = np.concatenate(ts)
-        med, p99 = float(np.median(all_ts)), float(np.percentile(all_ts, 99))
-        mv = float(np.median(np.concatenate(moves[name])))
-        summary[name] = {"median_us": med, "p99_us": p99, "ratio": med / base,
-                         "obstacle_update_us": mv,
-                         **{k: v for k, v in results[name].items() if k != "series"}}
-        print(f"{name:11} {med:8.1f} {p99:8.1f} {med / base:7.1f} {mv:11.1f}")
-    print("\nquality on the path, measured alike (our kinematics and distance function): "
-          "errors against the desired pose, distances to the obstacles' surfaces")
-    print(f"{'library':11} {'max ep m':>9} {'ep t>.5s':>9} {'max eo rad':>10} "
-          f"{'min d_obs m':>11} {'min d_self m':>12} {'jl margin':>9} {'|qd|/vmax':>9} "
-          f"{'failed':>6}")
-    for name in times:
-        m = summary[name]
-        print(f"{name:11} {m['max_pos_err']:9.2e} {m['max_pos_err_late']:9.2e} "
-              f"{m['max_ori_err']:10.2e} {m['min_obst_dist']:11.4f} {m['min_self_dist']:12.4f} "
-              f"{m['min_limit_margin']:9.3f} {m['max_speed_ratio']:9.2f} {m['failed']:6d}")
-    # how close the obstacles come to the arm if nobody avoided them
-    nominal = _nominal(scene, args.steps)
-    print(f"(without any avoidance the arm would come to {nominal:.4f} m of an obstacle)")
-
-    report = {"steps": args.steps, "repeats": args.repeats, "summary": summary,
-              "nominal_min_obst_dist": nominal}
     if not args.skip_scaling:
-        q_mid = np.load(OUT / "peers_q_redundancy.npy")[min(100, args.steps)]
-        res = scaling(scene, q_mid, args.scaling_calls, args.scaling_rounds)
+        q_mid = np.load(OUT / "peers_q_two-balls_redundancy.npy")[min(100, args.steps)] \
+            if "two-balls" in args.scenes else default.robot.home
+        res = scaling(default, q_mid, args.scaling_calls, args.scaling_rounds)
         report["scaling"] = res
         print("\nour step time (median us) vs number of obstacles (27 self pairs, standing "
               "spheres, q mid-path); active = obstacle + self rows in the step")
@@ -485,18 +532,21 @@ def main() -> None:
     (OUT / "peers.json").write_text(json.dumps(report, indent=1))
 
 
-def _nominal(scene: S.Scene, steps: int) -> float:
-    """Closest obstacle approach (m) of the arm tracking the path with no obstacle task."""
-    bare = S.make_scene(())
-    bare = dataclasses.replace(scene, starts=bare.starts, velocities=bare.velocities)
-    ctrl = S.ours_controller(bare)
-    q = scene.robot.home.copy()
+def _nominal(scene: S.Scene, steps: int) -> dict:
+    """Closest obstacle approach and smallest self distance (m) of the arm tracking the path
+    with no obstacle or self-collision task."""
+    r = scene.robot
+    tasks = [rd.PositionTask(scene.path, S.W_POS, S.K_POS),
+             rd.OrientationTask(scene.path, S.W_ORI, S.K_ORI),
+             rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER, S.W_JL, S.K_JL)]
+    ctrl = rd.Controller(r, tasks, rd.FixedDamping(S.W_V), diagnostics=False)
+    q = r.home.copy()
     qs = [q]
     for k in range(steps):
         q = q + S.DT * ctrl.step(q, k * S.DT)
         qs.append(q)
-    qs = np.array(qs)
-    return S.metrics(scene, qs, np.zeros((0, scene.robot.n)))["min_obst_dist"]
+    m = S.metrics(scene, np.array(qs), np.zeros((0, r.n)))
+    return {"min_obst_dist": m["min_obst_dist"], "min_self_dist": m["min_self_dist"]}
 
 
 if __name__ == "__main__":
