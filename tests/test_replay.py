@@ -18,6 +18,7 @@ import tempfile
 import threading
 import time
 import urllib.request
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -207,19 +208,77 @@ def test_bundle_and_license_are_packaged() -> None:
 # ---------------------------------------------------------------- video
 
 
-def test_write_video_gif(tmp_path: Path) -> None:
-    data, _ = make_data(n=8)
-    out = write_video(tmp_path / "run.gif", data, fps=10)
+def _gif_frames(path: Path) -> tuple[int, float]:
+    """(frames, total duration in s) of a GIF."""
+    with Image.open(path) as im:
+        total = 0.0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info.get("duration", 0) / 1000.0
+        return im.n_frames, total
+
+
+def test_write_video_plays_at_real_time(tmp_path: Path) -> None:
+    data, _ = make_data(n=8)  # 8 samples over 4 s
+    out = write_video(tmp_path / "run.gif", data, fps=10, progress=False)
+    n, total = _gif_frames(out)
+    assert n == 41  # 4 s at 10 frames/s, the 8 samples held between their times
+    assert total == pytest.approx(4.0, rel=0.05)
     with Image.open(out) as im:
-        assert im.n_frames == 8
         assert im.size[0] > 100
 
 
-def test_write_video_caps_frames(tmp_path: Path) -> None:
+def test_write_video_speed_and_one_frame_per_sample(tmp_path: Path) -> None:
+    data, _ = make_data(n=8)
+    n, total = _gif_frames(write_video(tmp_path / "a.gif", data, fps=10, speed=2.0,
+                                       progress=False))
+    assert n == 21 and total == pytest.approx(2.0, rel=0.05)
+    n, total = _gif_frames(write_video(tmp_path / "b.gif", data, fps=10, speed=None,
+                                       progress=False))
+    assert n == 8 and total == pytest.approx(0.8, rel=0.05)
+
+
+def test_write_video_caps_frames_but_keeps_the_duration(tmp_path: Path) -> None:
     data, _ = make_data(n=30)
-    out = write_video(tmp_path / "run.gif", data, fps=10, max_frames=5)
+    n, total = _gif_frames(write_video(tmp_path / "run.gif", data, fps=10, max_frames=5,
+                                       progress=False))
+    assert 1 < n <= 5
+    assert total == pytest.approx(4.0, rel=0.1)  # fewer frames, each shown longer
+
+
+def test_write_video_title_inside_the_frame(tmp_path: Path) -> None:
+    data, _ = make_data(n=3)
+    data = replace(data, title="A very long title " * 8)
+    out = write_video(tmp_path / "run.gif", data, fps=1, speed=None, progress=False)
     with Image.open(out) as im:
-        assert 1 < im.n_frames <= 5
+        px = np.asarray(im.convert("L"), float)
+    # dark title text in the top rows, but nothing cut at the left and right edges there
+    top = px[: px.shape[0] // 12]
+    assert (top < 128).any()
+    assert (top[:, :3] > 200).all() and (top[:, -3:] > 200).all()
+
+
+def test_video_bodies_are_surfaces() -> None:
+    """A capsule is drawn as closed surface polygons (side and hemispherical ends), a
+    flat cylinder with two end disks, a sphere as a closed ball: every vertex lies on the
+    primitive's surface."""
+    a, b, r = np.zeros(3), np.array([0.0, 0.0, 0.3]), 0.05
+    for kind in (0, 1, 2):
+        polys = video_mod._primitive_quads(kind, a, b, r)
+        assert len(polys) > 20
+        for p in polys:
+            for v in p:
+                if kind == 0:
+                    assert np.linalg.norm(v - a) == pytest.approx(r)
+                else:
+                    z = np.clip(v[2], 0.0, 0.3)
+                    d = np.linalg.norm(v - np.array([0.0, 0.0, z]))
+                    if kind == 1:
+                        assert d == pytest.approx(r)  # on the capsule's surface
+                    else:
+                        assert -1e-12 <= v[2] <= 0.3 + 1e-12 and d <= r + 1e-12
+    disks = [p for p in video_mod._primitive_quads(2, a, b, r) if len(p) > 4]
+    assert len(disks) == 2
 
 
 def test_write_video_mp4_without_ffmpeg(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -573,3 +632,36 @@ def test_cli_replay_frames_match_the_log(browser: DevTools, tmp_path: Path) -> N
         np.testing.assert_allclose(page, robot.frames(q), atol=1e-8)  # log keeps 10 digits
     n_obst = browser.eval("REPLAY_DATA.obstacles[0].length")
     assert n_obst == 1
+
+
+def _legend_keys(browser: DevTools) -> list[str]:
+    return browser.eval(
+        "[...document.querySelectorAll('#legend [data-key]')].map(e => e.dataset.key)")
+
+
+def test_page_legend_lists_only_what_the_run_has(browser: DevTools, tmp_path: Path) -> None:
+    data, _ = make_data(n=12)
+    browser.open(write_replay(tmp_path / "full.html", data).as_uri())
+    assert _legend_keys(browser) == ["desired", "actual", "obstacle", "critical"]
+    bare = replace(data, obstacles=np.zeros((12, 0, 8)), obstacle_soi=np.zeros((12, 0, 8)),
+                   critical=np.zeros((12, 0, 7)))
+    browser.open(write_replay(tmp_path / "bare.html", bare).as_uri())
+    assert _legend_keys(browser) == ["desired", "actual"]
+    assert browser.eval("document.getElementById('status').textContent") == ""
+
+
+def test_page_marks_penetration_and_shows_a_scale(browser: DevTools, tmp_path: Path) -> None:
+    data, _ = make_data(n=12)
+    pen = np.zeros(12)
+    pen[5] = 0.0123
+    browser.open(write_replay(tmp_path / "pen.html", replace(data, penetration=pen)).as_uri())
+    assert "penetration" in _legend_keys(browser)
+    _set_time(browser, float(data.t[5]))
+    assert browser.eval("document.getElementById('status').textContent") == "penetration 1.2 cm"
+    _set_time(browser, float(data.t[2]))
+    assert "no penetration" in browser.eval("document.getElementById('status').textContent")
+    scale = browser.eval("window.REPLAY_SCALE")
+    mant = scale / 10 ** np.floor(np.log10(scale))
+    assert min(abs(mant - m) for m in (1, 2, 5)) < 1e-9  # a round length
+    text = browser.eval("document.getElementById('scale-text').textContent")
+    assert text.startswith("scale bar ")

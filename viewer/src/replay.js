@@ -24,6 +24,8 @@ const COLORS = {
   actual: 0xd62728,
   grid: 0xc8ccd2,
   gridCenter: 0x9aa0a8,
+  penetration: 0xb000b0,
+  scale: 0x222222,
 };
 
 const KIND_SPHERE = 0;
@@ -45,6 +47,21 @@ const nFrames = T > 0 ? D.frames[0].length : 0;
 
 const finite = (v) => typeof v === 'number' && Number.isFinite(v);
 const validPoint = (p) => p != null && finite(p[0]) && finite(p[1]) && finite(p[2]);
+
+// What the run has (the legend lists only these; window.REPLAY_HAS exposes them).
+const anyOf = (pred) => {
+  for (let i = 0; i < T; i++) if (pred(i)) return true;
+  return false;
+};
+const HAS = {
+  desired: anyOf((i) => validPoint(D.ee_desired[i])),
+  actual: anyOf((i) => validPoint(D.ee_actual[i])),
+  obstacles: anyOf((i) => D.obstacles[i].some((o) => o != null && finite(o[7]) && o[7] > 0)),
+  critical: anyOf((i) => D.critical[i].some((c) => c != null && finite(c[6]))),
+  penetration: Array.isArray(D.penetration) && D.penetration.some((p) => finite(p) && p > 0),
+};
+const penAt = (i) => (HAS.penetration && finite(D.penetration[i]) ? D.penetration[i] : 0);
+window.REPLAY_HAS = HAS;
 
 // ---------------------------------------------------------------- primitives
 
@@ -149,6 +166,8 @@ html,body{margin:0;height:100%;overflow:hidden;background:#f3f4f6;
   padding:6px 8px;border-radius:4px}
 #hud h1{font-size:14px;margin:0 0 4px 0}
 #hud .sw{display:inline-block;width:14px;height:3px;vertical-align:middle;margin:0 4px 0 8px}
+#hud .row{margin-top:3px}
+#hud .pen{color:#b000b0;font-weight:600}
 #hud .grad{display:inline-block;width:40px;height:6px;vertical-align:middle;margin:0 4px;
   background:linear-gradient(90deg,#e61919,#e6e619,#19e619)}
 #controls{position:absolute;left:0;right:0;bottom:0;display:flex;gap:10px;align-items:center;
@@ -175,12 +194,29 @@ function buildDom() {
   const h1 = document.createElement('h1');
   h1.textContent = D.title || 'redundancy replay';
   const legend = document.createElement('div');
-  legend.innerHTML =
-    `<span class="sw" style="background:${hexCss(COLORS.desired)}"></span>desired` +
-    `<span class="sw" style="background:${hexCss(COLORS.actual)}"></span>actual` +
-    `<span class="sw" style="background:${hexCss(COLORS.obstacle)}"></span>obstacle` +
-    '<span style="margin-left:8px">critical: close</span><span class="grad"></span>far';
-  hud.append(h1, legend);
+  legend.id = 'legend';
+  // Only what this run has: a legend entry for an absent kind would promise a curve that
+  // cannot be seen.
+  const entry = (key, color, label) =>
+    `<span data-key="${key}"><span class="sw" style="background:${hexCss(color)}"></span>` +
+    `${label}</span>`;
+  const parts = [];
+  if (HAS.desired) parts.push(entry('desired', COLORS.desired, 'desired (wide)'));
+  if (HAS.actual) parts.push(entry('actual', COLORS.actual, 'actual (thin)'));
+  if (HAS.obstacles) parts.push(entry('obstacle', COLORS.obstacle, 'obstacle, SOI'));
+  if (HAS.critical) {
+    parts.push('<span data-key="critical"><span style="margin-left:8px">critical: close' +
+      '</span><span class="grad"></span>far</span>');
+  }
+  if (HAS.penetration) parts.push(entry('penetration', COLORS.penetration, 'penetration'));
+  legend.innerHTML = parts.join('');
+  const scaleText = document.createElement('div');
+  scaleText.id = 'scale-text';
+  scaleText.className = 'row';
+  const status = document.createElement('div');
+  status.id = 'status';
+  status.className = 'row';
+  hud.append(h1, legend, scaleText, status);
 
   const controls = document.createElement('div');
   controls.id = 'controls';
@@ -199,7 +235,7 @@ function buildDom() {
   text.id = 'time-text';
   controls.append(play, slider, text);
   document.body.append(viewport, hud, controls);
-  return { viewport, play, slider, text };
+  return { viewport, play, slider, text, scaleText, status };
 }
 
 // ---------------------------------------------------------------- viewer
@@ -286,37 +322,109 @@ for (let j = 0; j < nObs; j++) {
   sois.push(s);
 }
 
-// Paths as line segments; a segment touching a missing (null) sample collapses to a point.
-function pathSegments(points) {
+// Paths as tubes (WebGL lines are one pixel wide whatever the scene's size): one instanced
+// unit cylinder per segment. The desired path is wide and translucent, the actual one thin
+// and opaque, so both stay visible where they coincide (millimetre errors on a metre arm).
+function pathTubes(points, radius, material) {
   const n = Math.max(points.length - 1, 0);
-  const arr = new Float32Array(n * 6);
-  let last = [0, 0, 0];
+  const mesh = new THREE.InstancedMesh(UNIT_CYLINDER, material, Math.max(n, 1));
+  const m = new THREE.Matrix4();
+  const q = new THREE.Quaternion();
+  const a = new THREE.Vector3();
+  const b = new THREE.Vector3();
+  const mid = new THREE.Vector3();
+  const sc = new THREE.Vector3();
   for (let i = 0; i < n; i++) {
-    const a = points[i];
-    const b = points[i + 1];
-    if (validPoint(a)) last = a;
-    const ok = validPoint(a) && validPoint(b);
-    const p = ok ? a : last;
-    const q = ok ? b : last;
-    arr.set([p[0], p[1], p[2], q[0], q[1], q[2]], i * 6);
+    const p = points[i];
+    const r = points[i + 1];
+    if (!validPoint(p) || !validPoint(r)) {
+      m.makeScale(0, 0, 0);
+    } else {
+      a.set(p[0], p[1], p[2]);
+      b.set(r[0], r[1], r[2]);
+      const len = a.distanceTo(b);
+      if (len < 1e-12) {
+        m.makeScale(0, 0, 0);
+      } else {
+        q.setFromUnitVectors(Y_AXIS, b.clone().sub(a).multiplyScalar(1 / len));
+        m.compose(mid.addVectors(a, b).multiplyScalar(0.5), q, sc.set(radius, len, radius));
+      }
+    }
+    mesh.setMatrixAt(i, m);
   }
-  const g = new THREE.BufferGeometry();
-  g.setAttribute('position', new THREE.BufferAttribute(arr, 3));
-  return g;
+  mesh.count = n;
+  mesh.frustumCulled = false;
+  return mesh;
 }
 
-const desiredPath = new THREE.LineSegments(
-  pathSegments(D.ee_desired),
-  new THREE.LineBasicMaterial({ color: COLORS.desired }),
+const desiredPath = pathTubes(
+  D.ee_desired,
+  bounds.size * 0.0045,
+  new THREE.MeshBasicMaterial({ color: COLORS.desired, transparent: true, opacity: 0.35,
+    depthWrite: false }),
 );
-desiredPath.frustumCulled = false;
+desiredPath.renderOrder = 5;
 scene.add(desiredPath);
-const actualPath = new THREE.LineSegments(
-  pathSegments(D.ee_actual),
-  new THREE.LineBasicMaterial({ color: COLORS.actual }),
+const actualPath = pathTubes(
+  D.ee_actual,
+  bounds.size * 0.0016,
+  new THREE.MeshBasicMaterial({ color: COLORS.actual }),
 );
-actualPath.frustumCulled = false;
 scene.add(actualPath);
+const nSegActual = Math.max(T - 1, 0);
+
+// Where the arm went into an obstacle or into itself (D.penetration > 0): at every such
+// sample, the arm-side point of the critical pair with the smallest distance, as a small
+// magenta ball (static, so the whole run's penetrations show at any time); the arm itself
+// turns magenta while it penetrates, and the HUD gives the depth.
+const penPoints = [];
+for (let i = 0; i < T; i++) {
+  if (!(penAt(i) > 0)) continue;
+  let best = null;
+  for (const c of D.critical[i]) {
+    if (c != null && finite(c[6]) && validPoint(c) && (best === null || c[6] < best[6])) best = c;
+  }
+  if (best !== null) penPoints.push([best[0], best[1], best[2]]);
+}
+const penMesh = new THREE.InstancedMesh(
+  UNIT_SPHERE,
+  new THREE.MeshBasicMaterial({ color: COLORS.penetration }),
+  Math.max(penPoints.length, 1),
+);
+{
+  const m = new THREE.Matrix4();
+  const r = bounds.size * 0.004;
+  penPoints.forEach((p, k) => {
+    m.makeScale(r, r, r).setPosition(p[0], p[1], p[2]);
+    penMesh.setMatrixAt(k, m);
+  });
+  penMesh.count = penPoints.length;
+  penMesh.frustumCulled = false;
+  scene.add(penMesh);
+}
+
+// Scale bar: a round length (1, 2 or 5 x 10^k m) near a quarter of the scene, on the floor
+// along +x from the scene's lower corner, with end ticks; its length is in the HUD.
+function niceLength(x) {
+  const e = Math.pow(10, Math.floor(Math.log10(x)));
+  const f = x / e;
+  return (f >= 5 ? 5 : f >= 2 ? 2 : 1) * e;
+}
+const scaleLen = niceLength(bounds.size / 4);
+{
+  const mS = new THREE.MeshBasicMaterial({ color: COLORS.scale });
+  const r = bounds.size * 0.0025;
+  const z = Math.min(bounds.minZ, 0) + r;
+  const x0 = bounds.center.x - scaleLen / 2;
+  const y0 = bounds.center.y - bounds.size * 0.45;
+  const bar = new Primitive(mS, scene);
+  bar.set(KIND_CYLINDER, [x0, y0, z], [x0 + scaleLen, y0, z], r);
+  for (const x of [x0, x0 + scaleLen]) {
+    const tick = new Primitive(mS, scene);
+    tick.set(KIND_CYLINDER, [x, y0, z], [x, y0, z + scaleLen * 0.12], r);
+  }
+}
+window.REPLAY_SCALE = scaleLen;
 
 const marker = bounds.size * 0.012;
 const desiredMarker = new THREE.Mesh(UNIT_SPHERE, new THREE.MeshBasicMaterial({ color: COLORS.desired }));
@@ -383,7 +491,9 @@ function applyIndex(i) {
   const pa = D.ee_actual[i];
   actualMarker.visible = validPoint(pa);
   if (actualMarker.visible) actualMarker.position.set(pa[0], pa[1], pa[2]);
-  actualPath.geometry.setDrawRange(0, 2 * i); // trail up to the current sample
+  actualPath.count = Math.min(i, nSegActual); // trail up to the current sample
+
+  let nActive = 0;
 
   const rCrit = bounds.size * 0.0035;
   for (let j = 0; j < nCrit; j++) {
@@ -397,11 +507,23 @@ function applyIndex(i) {
       cr.pb.hide();
       continue;
     }
+    nActive += 1;
     distanceColor(c[6], cr.material.color);
     cr.rod.set(KIND_CYLINDER, a, b, rCrit);
     cr.pa.set(KIND_SPHERE, a, null, rCrit * 2.5);
     cr.pb.set(KIND_SPHERE, b, null, rCrit * 2.5);
   }
+  const pen = penAt(i);
+  mat.arm.color.setHex(pen > 0 ? COLORS.penetration : COLORS.arm);
+  if (pen > 0) ui.status.innerHTML = `<span class="pen">penetration ${fmtLength(pen)}</span>`;
+  else if (!HAS.critical) ui.status.textContent = '';
+  else ui.status.textContent = `${nActive} active constraint${nActive === 1 ? '' : 's'}, ` +
+    'no penetration';
+}
+
+function fmtLength(m) {
+  return m < 0.01 ? `${(m * 1000).toFixed(1)} mm` : m < 1 ? `${(m * 100).toFixed(1)} cm`
+    : `${m.toFixed(2)} m`;
 }
 
 // ---------------------------------------------------------------- time + rendering
@@ -518,6 +640,8 @@ window.replayProject = (x, y, z) => {
   return [((pos.x + 1) / 2) * window.innerWidth, ((1 - pos.y) / 2) * window.innerHeight];
 };
 
+ui.scaleText.textContent =
+  `scale bar ${fmtLength(scaleLen)}; floor grid 0.1 m cells; axes x red, y green, z blue`;
 resize();
 setTime(t0);
 window.replayReady = true;

@@ -26,6 +26,8 @@ def replay_data(result, robot, title: str = ""):
         ee_actual=np.stack([c["px"], c["py"], c["pz"]], axis=1),
         critical=result.critical,
         title=title,
+        # depth inside an obstacle or the arm itself (m), from the true distances
+        penetration=np.maximum(0.0, -np.fmin(c["dmin_obstacle"], c["dmin_self"])),
     )
 
 

@@ -51,6 +51,8 @@ class ReplayData:
         critical: (T, c, 7) critical-point pairs ``[pa(3), pb(3), distance]`` [m];
             rows of NaN when inactive; c may be 0.
         title: shown at the top of the page / video.
+        penetration: optional (T,) depth [m] >= 0 by which the arm is inside an obstacle or
+            itself at each sample (0: clear; NaN: unknown); the page marks those samples.
     """
 
     t: np.ndarray
@@ -62,6 +64,7 @@ class ReplayData:
     ee_actual: np.ndarray
     critical: np.ndarray
     title: str = ""
+    penetration: np.ndarray | None = None
 
 
 def _as_float(name: str, value: Any) -> np.ndarray:
@@ -150,6 +153,12 @@ def validate_replay_data(data: ReplayData) -> ReplayData:
 
     critical = _empty_rows(_as_float("critical", data.critical), (T, 0, 7))
     _check_shape("critical", critical, (T, None, 7), f"(T, c, 7) with T = {T}")
+    penetration = None
+    if data.penetration is not None:
+        penetration = _as_float("penetration", data.penetration)
+        _check_shape("penetration", penetration, (T,), f"(T,) with T = {T}")
+        if np.any(penetration[np.isfinite(penetration)] < 0):
+            raise InputError("ReplayData.penetration must be >= 0 (a depth in metres)")
 
     return ReplayData(
         t=t,
@@ -161,6 +170,7 @@ def validate_replay_data(data: ReplayData) -> ReplayData:
         ee_actual=ee_actual,
         critical=critical,
         title=data.title,
+        penetration=penetration,
     )
 
 
@@ -186,6 +196,7 @@ def take_samples(data: ReplayData, idx: np.ndarray) -> ReplayData:
         ee_desired=data.ee_desired[idx],
         ee_actual=data.ee_actual[idx],
         critical=data.critical[idx],
+        penetration=None if data.penetration is None else data.penetration[idx],
     )
 
 
@@ -214,6 +225,8 @@ def replay_json(data: ReplayData, sample_index: np.ndarray | None = None) -> str
             "critical",
         )
     }
+    if data.penetration is not None:
+        payload["penetration"] = _json_array(data.penetration)
     payload["title"] = data.title
     # Extra field: which input sample each page sample is (differs from 0..T-1 when subsampled).
     idx = np.arange(data.t.shape[0]) if sample_index is None else sample_index
