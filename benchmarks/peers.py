@@ -61,6 +61,18 @@ class Ours:
         return self.ctrl.step(q, k * S.DT)
 
 
+class OursDiag(Ours):
+    """Ours with the Controller's default diagnostics (condition number, self distances)."""
+
+    name = "redundancy/diag"
+
+    def __init__(self, scene: S.Scene):
+        self.scene = scene
+        self.ctrl = S.ours_controller(scene, diagnostics=True)
+        self.ctrl.update_obstacles(0.0)
+        self.ctrl.step(scene.robot.home.copy(), 0.0)
+
+
 class OursMove(Ours):
     """Ours, obstacles fed as a sensor would: ``move_obstacle(k, position, velocity)``."""
 
@@ -200,6 +212,7 @@ class RunnerSpec:
 
 RUNNERS = [
     RunnerSpec("redundancy", (), lambda scene, steps, args: Ours(scene)),
+    RunnerSpec("redundancy/diag", (), lambda scene, steps, args: OursDiag(scene)),
     RunnerSpec("redundancy/move", (), lambda scene, steps, args: OursMove(scene)),
     RunnerSpec("pink", ("pink", "qpsolvers", "daqp"),
                lambda scene, steps, args: Pink(scene, steps), "pink"),
@@ -208,6 +221,9 @@ RUNNERS = [
     RunnerSpec("mink", ("mink", "mujoco", "daqp"),
                lambda scene, steps, args: Mink(scene, steps), "mink"),
 ]
+
+
+_REPORTED: set = set()
 
 
 def run_path(runner, scene: S.Scene, steps: int):
@@ -233,7 +249,8 @@ def run_path(runner, scene: S.Scene, steps: int):
         try:
             qd = runner.step(q, k)
         except Exception as exc:  # a peer's "no solution": hold still, count it
-            if not failed:
+            if not failed and (runner.name, id(scene)) not in _REPORTED:
+                _REPORTED.add((runner.name, id(scene)))
                 print(f"{runner.name}: step {k} failed ({type(exc).__name__}: {exc}); "
                       "holding still for failed steps")
             qd = np.zeros(n)
