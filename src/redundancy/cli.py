@@ -75,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--serve", action="store_true", help="serve on localhost, open no browser")
     v.add_argument("--port", type=int, default=0, help="port for --serve (default: any free)")
     v.set_defaults(func=_view)
+    from .sweep.command import add_parser as add_sweep_parser  # issue 11
+
+    add_sweep_parser(sub)
     return p
 
 
