@@ -74,6 +74,7 @@ def main(args) -> int:
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InputError(f"--chunk-size: must be >= 1, got {args.chunk_size}")
     address = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    source = "--scheduler" if args.scheduler else "DASK_SCHEDULER_ADDRESS"
     if address and args.workers is not None:
         raise InputError("--workers: only for the LocalCluster, not with --scheduler")
 
@@ -95,14 +96,14 @@ def main(args) -> int:
     bar = None
     try:
         if todo:
-            t_run = warm(spec.base, spec.base_dir)  # fills numba's cache before any worker
-            if address:
+            if address:  # first: a wrong address fails in seconds
                 from .runner import connect
 
-                client = connect(address)
+                client = connect(address, source)
                 executor = f"Dask scheduler {address}"
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-            elif n_workers > 0:
+            t_run = warm(spec.base, spec.base_dir)  # fills numba's cache before any worker
+            if not address and n_workers > 0:
                 from .runner import local_cluster
 
                 cluster, client = local_cluster(n_workers)
@@ -112,7 +113,8 @@ def main(args) -> int:
             if client is not None:
                 from .runner import _warm_worker
 
-                client.run(_warm_worker, spec.base, spec.base_dir)
+                warm_s = client.run(_warm_worker, spec.base, spec.base_dir)
+                executor += f"; worker warm-up (numba cache load) max {max(warm_s.values()):.1f} s"
             size = args.chunk_size or chunk_size(len(todo), max(n_workers, 1), t_run)
             from tqdm import tqdm
 

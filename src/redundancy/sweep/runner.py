@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import time
 from collections.abc import Callable
 
@@ -135,17 +136,27 @@ def chunks(runs: list[dict], size: int) -> list[list[dict]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
 
 
-def connect(address: str, timeout: float = 3.0):
-    """A Client on an existing scheduler; nothing listening is a one-line error."""
+def connect(address: str, source: str = "--scheduler", timeout: float = 3.0):
+    """A Client on an existing scheduler (tcp:// or tls://). A malformed address or
+    nothing listening is a one-line error after at most ``timeout`` s."""
+    import socket
+
     from distributed import Client
 
+    m = re.fullmatch(r"(?:(tcp|tls)://)?\[?([^\[\]/]+?)\]?:(\d{1,5})/?", address.strip())
+    if not m:
+        raise InputError(f"{source}: not a scheduler address like tcp://host:8786, got {address!r}")
+    host, port = m.group(2), int(m.group(3))
+    try:  # a plain TCP probe fails at once on a refused port, unlike Client's retries
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise InputError(f"{source} {address}: no scheduler listening ({why})") from None
     try:
         return Client(address, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise InputError(
-            f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s ({msg})"
-        ) from None
+        raise InputError(f"{source} {address}: no Dask scheduler answered ({msg})") from None
 
 
 def local_cluster(n_workers: int):
@@ -190,7 +201,7 @@ def execute(
     futures = client.map(run_chunk, todo, run_fn=run_fn, pure=False)
     sizes = {f.key: len(ch) for f, ch in zip(futures, todo, strict=True)}
     try:
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):
             try:
                 rows = fut.result()
             except Exception as exc:  # noqa: BLE001 - a lost worker, a broken pickle...
