@@ -16,7 +16,7 @@ import shlex
 import signal
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from ..exceptions import InputError
@@ -103,12 +103,12 @@ def main(args) -> int:
                 executor = f"Dask scheduler {address}"
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
             t_run = warm(spec.base, spec.base_dir)  # fills numba's cache before any worker
-            if not address and n_workers > 0:
+            if client is None and n_workers > 0:
                 from .runner import local_cluster
 
                 cluster, client = local_cluster(n_workers)
                 executor = f"Dask LocalCluster, {n_workers} worker processes x 1 thread"
-            else:
+            elif client is None:
                 executor = "in process (serial)"
             if client is not None:
                 from .runner import _warm_worker
@@ -144,7 +144,7 @@ def main(args) -> int:
     plots = [] if args.no_plots else plot(table, spec, out)
     info = {
         "command": _command(args),
-        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M"),
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M"),
         "executor": executor,
         "planned": len(runs),
         "ran": result["rows"],

@@ -52,7 +52,9 @@ def arm_points(spec: SweepSpec, scenario) -> np.ndarray:
 def _seg_dist(p: np.ndarray, pts: np.ndarray) -> float:
     a, b = pts[:-1], pts[1:]
     ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
+    t = np.clip(
+        np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1
+    )
     return float(np.min(np.linalg.norm(a + t[:, None] * ab - p, axis=1)))
 
 

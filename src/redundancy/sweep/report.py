@@ -187,8 +187,10 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
         book = _book_points(spec)
         for a in spec.grid:
             vals = a.values
-            rng = f"{len(vals)}: {_fmt(vals[0])} … {_fmt(vals[-1])}" if len(vals) > 1 else _fmt(
-                vals[0]
+            rng = (
+                f"{len(vals)}: {_fmt(vals[0])} … {_fmt(vals[-1])}"
+                if len(vals) > 1
+                else _fmt(vals[0])
             )
             lines.append(f"| `{a.column}` | grid | {rng} | {book.get(a.column)} |")
         for a in spec.random:
@@ -215,7 +217,13 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
                 )
         lines += _book_rows(table, spec, book, ok)
         if (~ok).any():
-            lines += ["", "## Failed runs (first 10)", "", "| index | key | error |", "|---|---|---|"]
+            lines += [
+                "",
+                "## Failed runs (first 10)",
+                "",
+                "| index | key | error |",
+                "|---|---|---|",
+            ]
             idx, keys, err = _col(table, "index"), _col(table, "key"), _col(table, "error")
             for i in np.flatnonzero(~ok)[:10]:
                 lines.append(f"| {idx[i]} | {keys[i]} | {str(err[i])[:160]} |")
@@ -239,8 +247,11 @@ def _book_rows(table, spec, book, ok) -> list[str]:
         "",
         "## At the book's points",
         "",
-        "| " + " | ".join(f"`{a.column}`" for a in axes) + " | runs | "
-        + " | ".join(spec.metrics) + " |",
+        "| "
+        + " | ".join(f"`{a.column}`" for a in axes)
+        + " | runs | "
+        + " | ".join(spec.metrics)
+        + " |",
         "|" + "---|" * (len(axes) + 1 + len(spec.metrics)),
     ]
     found = False
@@ -251,9 +262,14 @@ def _book_rows(table, spec, book, ok) -> list[str]:
         if not sel.any():
             continue
         found = True
-        vals = [_fmt(_aggregate(_col(table, m).astype(float)[sel], METRICS[m])) for m in spec.metrics]
+        vals = [
+            _fmt(_aggregate(_col(table, m).astype(float)[sel], METRICS[m])) for m in spec.metrics
+        ]
         out.append(
-            "| " + " | ".join(_fmt(v) for v in combo) + f" | {int(sel.sum())} | "
-            + " | ".join(vals) + " |"
+            "| "
+            + " | ".join(_fmt(v) for v in combo)
+            + f" | {int(sel.sum())} | "
+            + " | ".join(vals)
+            + " |"
         )
     return out if found else []
