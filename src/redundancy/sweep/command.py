@@ -11,6 +11,7 @@ chunks were lost (rerun to finish them), 2 on a user mistake.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shlex
 import signal
@@ -63,12 +64,18 @@ def _sigterm(signum, frame):  # a kill is an interrupt: finished chunks are alre
 
 def main(args) -> int:
     """Run the sweep described by parsed ``args`` (see :func:`add_parser`)."""
+    from ..scenario import build_scenario
     from .plan import expand
-    from .runner import chunk_size, chunks, warm
+    from .runner import chunk_size, chunks, connect, execute, local_cluster, warm, warm_worker
     from .spec import check_values, parse_sweep
     from .store import Store
 
-    t_start = time.perf_counter()
+    t0 = time.perf_counter()
+    phases: dict[str, float] = {}
+
+    def lap(name: str) -> None:
+        phases[name] = time.perf_counter() - t0 - sum(phases.values())
+
     if args.workers is not None and args.workers < 0:
         raise InputError(f"--workers: must be >= 0, got {args.workers}")
     if args.chunk_size is not None and args.chunk_size < 1:
@@ -78,10 +85,8 @@ def main(args) -> int:
     if address and args.workers is not None:
         raise InputError("--workers: only for the LocalCluster, not with --scheduler")
 
-    from ..scenario import build_scenario
-
     spec = parse_sweep(args.sweep)
-    check_values(spec, build_scenario)
+    check_values(spec, build_scenario)  # every swept value, before any run
     runs = expand(spec)
     out = Path(args.out)
     store = Store(out)
@@ -89,43 +94,37 @@ def main(args) -> int:
     finished = store.finished_keys()
     todo = [r for r in runs if r["key"] not in finished]
     n_workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+    lap("check_and_plan")
 
     old = signal.signal(signal.SIGTERM, _sigterm)
-    client = cluster = None
+    client = cluster = bar = None
     result = {"rows": 0, "lost": 0, "lost_reason": ""}
-    bar = None
+    executor, size, t_run = "nothing to run (all finished)", 0, float("nan")
     try:
         if todo:
-            if address:  # first: a wrong address fails in seconds
-                from .runner import connect
-
+            if address:  # first, so that a wrong address fails in seconds
                 client = connect(address, source)
                 executor = f"Dask scheduler {address}"
                 n_workers = max(1, len(client.scheduler_info().get("workers", {})))
             t_run = warm(spec.base, spec.base_dir)  # fills numba's cache before any worker
+            lap("warm_client")
             if client is None and n_workers > 0:
-                from .runner import local_cluster
-
                 cluster, client = local_cluster(n_workers)
                 executor = f"Dask LocalCluster, {n_workers} worker processes x 1 thread"
             elif client is None:
                 executor = "in process (serial)"
             if client is not None:
-                from .runner import _warm_worker
-
-                warm_s = client.run(_warm_worker, spec.base, spec.base_dir)
+                warm_s = client.run(warm_worker, spec.base, spec.base_dir)
                 executor += f"; worker warm-up (numba cache load) max {max(warm_s.values()):.1f} s"
+            lap("start_workers")
             size = args.chunk_size or chunk_size(len(todo), max(n_workers, 1), t_run)
             from tqdm import tqdm
 
             bar = tqdm(
                 total=len(runs), initial=len(runs) - len(todo), unit="run", disable=args.quiet
             )
-            from .runner import execute
-
             result = execute(chunks(todo, size), store, client, bar=bar)
-        else:
-            executor = "nothing to run (all finished)"
+            lap("runs")
     finally:
         if bar is not None:
             bar.close()
@@ -138,21 +137,28 @@ def main(args) -> int:
         from .report import write_table
 
         table, foreign = write_table(store.read(), runs, out)
+    lap("stop_workers")
 
     from .report import plot, summary
 
     plots = [] if args.no_plots else plot(table, spec, out)
+    lap("report")
     info = {
         "command": _command(args),
         "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M"),
         "executor": executor,
+        "workers": n_workers,
+        "chunk_size": size,
+        "seconds_per_run_in_client": t_run,
         "planned": len(runs),
         "ran": result["rows"],
         "skipped": len(runs) - len(todo),
         "lost": result["lost"],
-        "wall": time.perf_counter() - t_start,
+        "phases_s": phases,
+        "wall": time.perf_counter() - t0,
     }
     summary(table, spec, out, info, plots)
+    (out / "sweep.json").write_text(json.dumps(info, indent=2))
     n = len(table) if table is not None else 0
     failed = sum(1 for s in table.column("status").to_pylist() if s != "ok") if n else 0
     print(

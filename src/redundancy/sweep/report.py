@@ -151,6 +151,11 @@ def _edges(vals: list[float], log: bool) -> np.ndarray:
     return 10**e if log else e
 
 
+def _cell(s: str) -> str:
+    """Text safe inside a Markdown table cell (a '|' would end the cell)."""
+    return s.replace("|", "\\|").replace("\n", " ")
+
+
 def _fmt(v) -> str:
     if isinstance(v, float):
         return "—" if not np.isfinite(v) else f"{v:.4g}"
@@ -161,12 +166,14 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
     """``summary.md``: counts, the axes, metric ranges, the book's points, failures."""
     lines = [f"# Sweep {spec.name}", "", spec.title, ""]
     lines += [
-        f"- base scenario: `{spec.base_path}` (units: {spec.base.get('units', 'm')})",
+        f"- base scenario: `{spec.base_path.resolve()}` (units: {spec.base.get('units', 'm')})",
         f"- command: `{info.get('command', '')}`",
         f"- date (UTC): {info.get('date', '')}; executor: {info.get('executor', '')}",
         f"- runs planned: {info['planned']}, run now: {info['ran']}, "
         f"skipped (already finished): {info['skipped']}, lost: {info['lost']}",
-        f"- wall time of this invocation: {info.get('wall', 0.0):.1f} s",
+        f"- wall time of this invocation: {info.get('wall', 0.0):.1f} s ("
+        + ", ".join(f"{k} {v:.1f} s" for k, v in info.get("phases_s", {}).items())
+        + f"); runs per chunk: {info.get('chunk_size', 0)}",
         "",
     ]
     n = len(table) if table is not None else 0
@@ -192,9 +199,9 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
                 if len(vals) > 1
                 else _fmt(vals[0])
             )
-            lines.append(f"| `{a.column}` | grid | {rng} | {book.get(a.column)} |")
+            lines.append(f"| `{_cell(a.column)}` | grid | {rng} | {book.get(a.column)} |")
         for a in spec.random:
-            lines.append(f"| `{a.column}` | {a.dist} | {a.bounds} | {book.get(a.column)} |")
+            lines.append(f"| `{_cell(a.column)}` | {a.dist} | {a.bounds} | {book.get(a.column)} |")
         if spec.scenes is not None:
             s = spec.scenes
             vel = f"speed {s.speed} aimed at the arm" if s.speed else "velocity box"
@@ -226,7 +233,7 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
             ]
             idx, keys, err = _col(table, "index"), _col(table, "key"), _col(table, "error")
             for i in np.flatnonzero(~ok)[:10]:
-                lines.append(f"| {idx[i]} | {keys[i]} | {str(err[i])[:160]} |")
+                lines.append(f"| {idx[i]} | {keys[i]} | {_cell(str(err[i])[:160])} |")
     if plots:
         lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots]
     path = out_dir / "summary.md"
@@ -248,7 +255,7 @@ def _book_rows(table, spec, book, ok) -> list[str]:
         "## At the book's points",
         "",
         "| "
-        + " | ".join(f"`{a.column}`" for a in axes)
+        + " | ".join(f"`{_cell(a.column)}`" for a in axes)
         + " | runs | "
         + " | ".join(spec.metrics)
         + " |",

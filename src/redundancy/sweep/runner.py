@@ -105,13 +105,14 @@ def warm(scenario: dict, base_dir: str) -> float:
     """Compile (or load from numba's on-disk cache) the kernels with a 1-step run of
     ``scenario``, then time one full run (s). Called in the client before the workers
     start, so the workers load the cache instead of compiling."""
-    _warm_worker(scenario, base_dir)
+    warm_worker(scenario, base_dir)
     t0 = time.perf_counter()
     run_one(scenario, 0, base_dir)
     return time.perf_counter() - t0
 
 
-def _warm_worker(scenario: dict, base_dir: str) -> float:
+def warm_worker(scenario: dict, base_dir: str) -> float:
+    """A 1-step run of ``scenario`` that loads (or compiles) the kernels; seconds taken."""
     t0 = time.perf_counter()
     try:
         from ..scenario import build_scenario
