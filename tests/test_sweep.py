@@ -2,6 +2,7 @@
 with every run exactly once, one-line errors for a dead scheduler and malformed sweep
 files, a failing run recorded without stopping the sweep, and the run plan itself."""
 
+import functools
 import os
 import signal
 import socket
@@ -206,3 +207,40 @@ def test_plan_grid_samples_repeats_and_scenes(tmp_path):
         assert 0.5 <= r["scenario"]["tasks"]["obstacles"]["gain"] <= 2.0
     # the same file gives the same plan (the resume keys are stable)
     assert [r["key"] for r in expand(parse_sweep(sweep))] == [r["key"] for r in runs]
+
+
+def _dies_once(scenario, seed, base_dir, marker):
+    """A run function whose worker process dies on the first W_c = 1e-2 run it meets."""
+    import os
+    from pathlib import Path
+
+    from redundancy.sweep.runner import run_one
+
+    if scenario["tasks"]["obstacles"]["weight"] == 1e-2 and not Path(marker).exists():
+        Path(marker).write_text("died")
+        os._exit(1)
+    return run_one(scenario, seed, base_dir)
+
+
+def test_a_lost_worker_loses_no_finished_row(tmp_path):
+    import cloudpickle
+
+    from redundancy.sweep.runner import chunks, execute, local_cluster
+    from redundancy.sweep.store import Store
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers cannot import tests
+    spec = parse_sweep(write(tmp_path, TINY.format(duration=0.3)))
+    runs = expand(spec)
+    marker = tmp_path / "died"
+    store = Store(tmp_path / "out")
+    cluster, client = local_cluster(2)
+    try:
+        fn = functools.partial(_dies_once, marker=str(marker))
+        res = execute(chunks(runs, 1), store, client, run_fn=fn)
+    finally:
+        client.close()
+        cluster.close()
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert marker.exists()  # a worker really died mid-chunk
+    keys = store.read().column("key").to_pylist()
+    assert res["lost"] == 0 and sorted(keys) == sorted(r["key"] for r in runs)
