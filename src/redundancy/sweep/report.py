@@ -22,6 +22,7 @@ UNIT = {
     "max_qd_norm": "rad/s",
     "joint_limit_margin": "rad",
     "wall_time": "s",
+    "penetration": "fraction of runs",
 }
 
 
@@ -51,7 +52,7 @@ def _aggregate(x: np.ndarray, how: str) -> float:
     x = x[np.isfinite(x)]
     if not x.size:
         return np.nan
-    return float({"min": np.min, "max": np.max, "median": np.median}[how](x))
+    return float({"min": np.min, "max": np.max, "median": np.median, "mean": np.mean}[how](x))
 
 
 def _book_points(spec: SweepSpec) -> dict[str, list[float]]:
@@ -212,15 +213,16 @@ def summary(table, spec: SweepSpec, out_dir: Path, info: dict, plots: list[str])
             "",
             "## Metrics over the ok runs (SI units)",
             "",
-            "| metric | min | median | max |",
-            "|---|---|---|---|",
+            "| metric | min | median | mean | max |",
+            "|---|---|---|---|---|",
         ]
         for m in METRICS:
             x = _col(table, m).astype(float)[ok]
             x = x[np.isfinite(x)]
             if x.size:
                 lines.append(
-                    f"| {_metric_label(m)} | {x.min():.4g} | {np.median(x):.4g} | {x.max():.4g} |"
+                    f"| {_metric_label(m)} | {x.min():.4g} | {np.median(x):.4g} | {x.mean():.4g} "
+                    f"| {x.max():.4g} |"
                 )
         lines += _book_rows(table, spec, book, ok)
         if (~ok).any():

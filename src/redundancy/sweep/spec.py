@@ -396,6 +396,7 @@ def check_values(spec: SweepSpec, build) -> None:
 METRICS = {
     "min_obstacle_distance": "min",  # m, negative when penetrating
     "min_self_distance": "min",  # m
+    "penetration": "mean",  # 1 when the arm penetrated; a cell shows the fraction of runs
     "penetration_steps": "max",  # steps with penetration
     "max_ep_norm": "max",  # m
     "final_ep_norm": "max",  # m
