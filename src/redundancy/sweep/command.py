@@ -96,7 +96,10 @@ def main(args) -> int:
     n_workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     lap("check_and_plan")
 
-    old = signal.signal(signal.SIGTERM, _sigterm)
+    try:
+        old = signal.signal(signal.SIGTERM, _sigterm)
+    except ValueError:  # not the main thread: leave signals alone
+        old = None
     client = cluster = bar = None
     result = {"rows": 0, "lost": 0, "lost_reason": ""}
     executor, size, t_run = "nothing to run (all finished)", 0, float("nan")
@@ -132,7 +135,8 @@ def main(args) -> int:
             client.close()
         if cluster is not None:
             cluster.close()
-        signal.signal(signal.SIGTERM, old)
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
         # whatever happened, runs.parquet holds every finished row
         from .report import write_table
 

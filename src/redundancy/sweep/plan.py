@@ -13,6 +13,7 @@ import copy
 import hashlib
 import itertools
 import json
+import pickle
 
 import numpy as np
 
@@ -24,7 +25,7 @@ _MAX_TRIES = 1000  # rejection draws for a scene start clear of the arm
 
 def run_key(scenario: dict, seed: int, repeat: int) -> str:
     """Hash of a run: its scenario document, seed and repeat index (16 hex digits)."""
-    blob = json.dumps([scenario, seed, repeat], sort_keys=True, separators=(",", ":"))
+    blob = json.dumps([scenario, seed, repeat], sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -132,9 +133,11 @@ def expand(spec: SweepSpec, base_scenario=None) -> list[dict]:
         samples.append((seed, vals, scene))
     runs = []
     grid_vals = [a.values for a in spec.grid]
+    base_dir = spec.base_dir
+    base_blob = pickle.dumps(spec.base)  # unpickling is a much faster deep copy
     for point in itertools.product(*grid_vals):
         for j, (seed, rvals, scene) in enumerate(samples):
-            doc = copy.deepcopy(spec.base)
+            doc = pickle.loads(base_blob)
             values = {}
             for a, v in zip(spec.grid, point, strict=True):
                 apply(doc, a.tokens, v, a.mode, f'grid."{a.key}"')
@@ -153,7 +156,7 @@ def expand(spec: SweepSpec, base_scenario=None) -> list[dict]:
                         "key": run_key(doc, seed, r),
                         "index": len(runs),
                         "scenario": doc,
-                        "base_dir": spec.base_dir,
+                        "base_dir": base_dir,
                         "values": values,
                         "seed": seed,
                         "sample": j,

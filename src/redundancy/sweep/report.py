@@ -83,9 +83,15 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    axes = [a for a in spec.grid if all(isinstance(v, int | float) for v in a.values)][:2]
-    if not axes or table is None or not len(table):
+    def numeric(vals):
+        return all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)
+
+    axes = [a for a in spec.grid if numeric(a.values)][:2]
+    if table is None or not len(table):
         return []
+    if not axes:
+        scatter = [a for a in spec.random if a.dist != "choice" or numeric(a.bounds)]
+        return _scatter(table, spec, scatter[0], out_dir, plt) if scatter else []
     ok = _col(table, "status") == "ok"
     book = _book_points(spec)
     files = []
@@ -139,6 +145,29 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
         fig.savefig(out_dir / name, dpi=110)
         plt.close(fig)
         files.append(name)
+    return files
+
+
+def _scatter(table, spec: SweepSpec, axis, out_dir: Path, plt) -> list[str]:
+    """Random samples without a grid: each metric against the first random axis."""
+    ok = _col(table, "status") == "ok"
+    x = _col(table, axis.column).astype(float)
+    files = []
+    for m in spec.metrics:
+        fig, ax = plt.subplots(figsize=(7, 5))
+        ax.plot(x[ok], _col(table, m).astype(float)[ok], ".", alpha=0.6)
+        for b in _book_points(spec).get(axis.column, []):
+            ax.axvline(b, color="k", ls=":", lw=1)
+        ax.set_xlabel(_label(axis.column, spec))
+        ax.set_ylabel(_metric_label(m))
+        if axis.log:
+            ax.set_xscale("log")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"{spec.title}: {m}", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(out_dir / f"{m}.png", dpi=110)
+        plt.close(fig)
+        files.append(f"{m}.png")
     return files
 
 

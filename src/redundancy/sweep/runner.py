@@ -107,7 +107,10 @@ def warm(scenario: dict, base_dir: str) -> float:
     start, so the workers load the cache instead of compiling."""
     warm_worker(scenario, base_dir)
     t0 = time.perf_counter()
-    run_one(scenario, 0, base_dir)
+    try:
+        run_one(scenario, 0, base_dir)
+    except Exception:  # noqa: BLE001 - the base need not be a valid run; its runs say why
+        return 0.05  # a guess for the chunk size
     return time.perf_counter() - t0
 
 
