@@ -183,6 +183,22 @@ def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller
     return rd.Controller(r, tasks, rd.FixedDamping(W_V), diagnostics=diagnostics)
 
 
+def ours_qp_controller(scene: Scene) -> rd.Controller:
+    """The same tasks (the same objective) under hard limits (``solver="qp"``): joint
+    position and speed limits, and velocity dampers keeping the clearances that pink and mink
+    keep as floors (CLEAR_OBS, CLEAR_SELF), active from the same influence distances."""
+    soft = ours_controller(scene)
+    limits = [
+        rd.JointPositionLimit(),
+        rd.JointVelocityLimit(),
+        rd.ObstacleLimit(safety=CLEAR_OBS, influence=CLEAR_OBS + INFLUENCE_OBS, speed=0.5),
+        rd.SelfCollisionLimit(safety=CLEAR_SELF, influence=INFLUENCE_SELF, speed=0.5),
+    ]
+    return rd.Controller(
+        scene.robot, soft.tasks, soft.damping, diagnostics=False, solver="qp", limits=limits
+    )
+
+
 # ---------------------------------------------------------------- helpers
 def capsule_frame(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(R, centre, length) of a capsule whose local z axis runs from p0 to p1."""

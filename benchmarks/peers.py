@@ -73,6 +73,22 @@ class OursDiag(Ours):
         self.ctrl.step(scene.robot.home.copy(), 0.0)
 
 
+class OursQP(Ours):
+    """Ours with the hard limits (``solver="qp"``): the same objective, limits kept."""
+
+    name = "redundancy-qp"
+
+    def __init__(self, scene: S.Scene):
+        self.scene = scene
+        self.ctrl = S.ours_qp_controller(scene)
+        self.ctrl.update_obstacles(0.0)
+        self.ctrl.step(scene.robot.home.copy(), 0.0)
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+        self.ctrl.update_obstacles(0.0)
+
+
 class OursMove(Ours):
     """Ours, obstacles fed as a sensor would: ``move_obstacle(k, position, velocity)``."""
 
@@ -214,6 +230,7 @@ RUNNERS = [
     RunnerSpec("redundancy", (), lambda scene, steps, args: Ours(scene)),
     RunnerSpec("redundancy/diag", (), lambda scene, steps, args: OursDiag(scene)),
     RunnerSpec("redundancy/move", (), lambda scene, steps, args: OursMove(scene)),
+    RunnerSpec("redundancy-qp", (), lambda scene, steps, args: OursQP(scene)),
     RunnerSpec("pink", ("pink", "qpsolvers", "daqp"),
                lambda scene, steps, args: Pink(scene, steps), "pink"),
     RunnerSpec("pink-8", ("pink", "qpsolvers", "daqp"),
