@@ -13,8 +13,8 @@ last) of longer ones; min/max of every column over *all* steps are in ``SimResul
 A run that is interrupted (Ctrl-C, SIGTERM, SIGHUP under the CLI) or diverges keeps every
 step logged so far and says where and why it stopped. Divergence (see :func:`divergence`):
 non-finite rates; a joint rate above :data:`RATE_FACTOR` x the robot's speed limit
-``robot.velocity`` (or above :data:`RATE_BOUND` rad/s for a joint without one); or a
-tracking error that grows without bound (more than doubles in each of
+``robot.velocity`` (or above :data:`RATE_BOUND` rad/s for a joint without one); a step
+dt |q_dot_i| above :data:`STEP_BOUND` rad; or a tracking error that grows without bound (more than doubles in each of
 :data:`GROWTH_WINDOWS` consecutive windows of :data:`GROWTH_WINDOW` s while above
 :data:`GROWTH_FLOOR`).
 """
@@ -42,6 +42,9 @@ MAX_STEPS = 1_000_000_000
 RATE_FACTOR = 100.0
 #: ... and above RATE_BOUND rad/s (about 160 turns per second) for a joint without a limit.
 RATE_BOUND = 1e3
+#: A step that turns a joint by more than STEP_BOUND rad (dt |q_dot_i|) is no integration of
+#: a motion any more (dt = 10 s, say): the run has diverged.
+STEP_BOUND = 1.0
 #: Tracking-error growth test: window length (s), windows in a row, error floor (m or rad).
 GROWTH_WINDOW = 0.1
 GROWTH_WINDOWS = 5
@@ -163,6 +166,7 @@ class _Growth:
     def __init__(self, dt: float) -> None:
         self.every = max(1, int(round(GROWTH_WINDOW / dt)))
         self.window = self.every * dt
+        self.dt = dt
         self.ref = np.full(2, np.nan)
         self.runs = np.zeros(2, dtype=int)
 
@@ -177,8 +181,8 @@ class _Growth:
         return int(hit[0]) if hit.size else -1
 
 
-def divergence(qd: np.ndarray, bounds: np.ndarray, t: float) -> str:
-    """The reason a step's rates ``qd`` (rad/s) mean divergence, or ''."""
+def divergence(qd: np.ndarray, bounds: np.ndarray, t: float, dt: float = 0.0) -> str:
+    """The reason a step's rates ``qd`` (rad/s) with step ``dt`` (s) mean divergence, or ''."""
     if not np.all(np.isfinite(qd)):
         return f"diverged: non-finite joint rates at t={t:.3f} s"
     over = np.abs(qd) / bounds
@@ -187,6 +191,12 @@ def divergence(qd: np.ndarray, bounds: np.ndarray, t: float) -> str:
         return (
             f"diverged at t={t:.3f} s: |qd{i + 1}| = {abs(qd[i]):.3g} rad/s exceeds the "
             f"bound {bounds[i]:.3g} rad/s"
+        )
+    i = int(np.argmax(np.abs(qd)))
+    if dt * abs(qd[i]) > STEP_BOUND:
+        return (
+            f"diverged at t={t:.3f} s: one step of dt = {dt:g} s turns joint {i + 1} by "
+            f"{dt * abs(qd[i]):.3g} rad (more than {STEP_BOUND} rad): dt is too large"
         )
     return ""
 
@@ -271,10 +281,12 @@ class _Recorder:
         block = self.chunk[:m]
         self.lo = np.fmin(self.lo, np.fmin.reduce(block, axis=0))
         self.hi = np.fmax(self.hi, np.fmax.reduce(block, axis=0))
-        active, self.chunk_active = self.chunk_active[:m], []
-        self.written = self.taken  # before the write: a signal raised after it never repeats it
         if self.sink is not None:
-            self.sink.write(block, active)
+            # the sink skips rows it already has (index >= its own count): a signal raised
+            # at the end of a write (or in the middle of it) never loses or repeats a row
+            self.sink.write(block, self.chunk_active[:m], self.written)
+        self.written = self.taken
+        self.chunk_active = []
 
     def result(self, stop: str, write_error) -> SimResult:
         # the last sample slot holds the last step when it is not a kept one
@@ -344,7 +356,7 @@ def simulate(
         progress: show a progress bar (tqdm) when the run takes longer than about 1 s.
         log: a sink for the rows as the run goes (e.g.
             :class:`redundancy.outputs.log.LogWriter`): ``start(names)``, then
-            ``write(rows, active)`` every :data:`LOG_CHUNK` steps, then ``finish(reason)``
+            ``write(rows, active, first)`` (``first`` the index of the first row) every :data:`LOG_CHUNK` steps, then ``finish(reason)``
             ('' when the run completed). An OSError from it stops the run
             (``SimResult.write_error``).
         max_samples: steps the result keeps in full (see :data:`MAX_SAMPLES`).
@@ -410,7 +422,7 @@ def _stop_reason(qd, bounds, t: float, d, max_err, growth: _Growth, k: int) -> s
         return (
             f"target out of reach at t={t:.3f} s: position error {d[L.D_EPN]:.3f} m > {max_err} m"
         )
-    why = divergence(qd, bounds, t)
+    why = divergence(qd, bounds, t, growth.dt)
     if why:
         return why
     i = growth.check(k, np.array([d[L.D_EPN], d[L.D_EON]]))

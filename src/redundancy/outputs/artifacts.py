@@ -44,10 +44,12 @@ def prepare_dir(out_dir) -> Path:
 
 def run_logged(scenario, out_dir, *, progress: bool = False):
     """Simulate ``scenario`` while streaming its log to ``out_dir/log.csv``."""
-    from ..simulation import simulate
+    from ..simulation import log_names, simulate
 
     writer = LogWriter(Path(out_dir) / "log.csv")
+    reason = "stopped before the first step"
     try:
+        writer.start(log_names(scenario.robot.n))  # the log exists (and is marked) at once
         return simulate(
             scenario.controller,
             scenario.q0,
@@ -55,14 +57,36 @@ def run_logged(scenario, out_dir, *, progress: bool = False):
             scenario.dt,
             max_position_error=scenario.max_position_error,
             progress=progress,
-            log=writer,
+            log=_Started(writer),
         )
+    except MemoryError:
+        reason = "out of memory (MemoryError) before the first step"
+        raise
+    except KeyboardInterrupt as exc:
+        reason = f"interrupted ({getattr(exc, 'name', 'SIGINT')}) before the first step"
+        raise
     finally:
         if not writer.finished and writer.failed is None and writer.fd is not None:
-            try:  # interrupted before the loop took over: still say so in the file
-                writer.finish("interrupted before the first step")
+            try:  # stopped before the loop took over: still say so in the file
+                writer.finish(reason)
             except OSError:
                 pass
+
+
+class _Started:
+    """A LogWriter whose header is already written (simulate's start() is a no-op)."""
+
+    def __init__(self, writer: LogWriter) -> None:
+        self.writer = writer
+
+    def start(self, names) -> None:
+        pass
+
+    def write(self, block, active, first=None) -> None:
+        self.writer.write(block, active, first)
+
+    def finish(self, reason: str = "") -> None:
+        self.writer.finish(reason)
 
 
 def replay_data(result, robot, title: str = ""):

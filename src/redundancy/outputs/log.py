@@ -92,12 +92,19 @@ class LogWriter:
         self.ncols = len(names)
         self._write((",".join([*names, "active"]) + "\n").encode())
 
-    def write(self, block: np.ndarray, active) -> None:
-        """Append rows (m, ncols) and their active-constraint tags."""
+    def write(self, block: np.ndarray, active, first: int | None = None) -> None:
+        """Append rows (m, ncols) and their active-constraint tags; ``first`` is the index
+        of the block's first row, and rows this file already holds are skipped (so a write
+        repeated after a signal never doubles a row)."""
         if self.fd is None:
             raise OSError(9, "the log is not open", str(self.path))
-        self._write(_row_text(np.asarray(block), active).encode())
-        self.rows += len(active)
+        skip = 0 if first is None else max(0, self.rows - int(first))
+        active = list(active)[skip:]
+        if not active:
+            return
+        with signals.deferred():
+            self._write(_row_text(np.asarray(block)[skip:], active).encode())
+            self.rows += len(active)
 
     def finish(self, reason: str = "") -> None:
         """End the log with its marker: complete when ``reason`` is empty, else stopped."""
