@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 from importlib import resources
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from .exceptions import ModelError
 from .model.files import auto_self_pairs, load_robot_file
@@ -151,7 +151,7 @@ ARMS: dict[str, Arm] = {
 }  # fmt: skip
 
 
-def arm(name: str, **kwargs) -> Robot:
+def arm(name: str, **kwargs: Any) -> Robot:
     """An arm of example-robot-data by its name in :data:`ARMS` (``"ur5"``, ``"xarm7"``,
     ``"kinova"``, ``"panda"``, ``"tiago_arm"``, ...), loaded from the installed package's
     URDF (and SRDF when it has one) with :meth:`Robot.from_urdf`; ``kwargs`` go to

@@ -156,7 +156,7 @@ def choose_home(
     robot: Robot,
     pairs: np.ndarray,
     states: Mapping[str, Mapping[str, float]],
-    home: str | np.ndarray | list[float] | tuple[float, ...] | None = None,
+    home: str | np.ndarray | None = None,
     seed: int = 0,
 ) -> tuple[np.ndarray, str]:
     """``(q, how it was chosen)``: ``home`` when given (angles, rad, or a group state's
@@ -178,9 +178,10 @@ def choose_home(
     got = group_state_home(robot, states, pairs)
     if got is not None:
         return got[1], f"SRDF group_state {got[0]!r}"
-    q = search_home(robot, pairs, seed=seed)
-    if q is not None:
-        return q, f"nearest mid-range with sigma_min >= {SEARCH_SIGMA:g}, clearance {CLEARANCE:g} m"
+    found = search_home(robot, pairs, seed=seed)
+    if found is not None:
+        how = f"nearest mid-range with sigma_min >= {SEARCH_SIGMA:g}, clearance {CLEARANCE:g} m"
+        return found, how
     warnings.warn(
         f"{robot.name}: no start found away from singularity and self contact; home is "
         "mid-range",

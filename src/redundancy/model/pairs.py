@@ -71,7 +71,8 @@ def sample_configurations(robot: Robot, samples: int, seed: int = 0) -> np.ndarr
 def candidate_pairs(robot: Robot) -> tuple[np.ndarray, list[tuple[Pair, str]]]:
     """Pairs of bodies more than one chain link apart, and the ``adjacent`` ones left out."""
     links = robot.bodies[:, 0].astype(int)
-    keep, out = [], []
+    keep: list[Pair] = []
+    out: list[Pair] = []
     for i in range(len(links)):
         for j in range(i + 1, len(links)):
             (keep if abs(links[i] - links[j]) > 1 else out).append((i, j))
@@ -135,8 +136,8 @@ def apply_overrides(
 ) -> tuple[np.ndarray, Report]:
     """The caller's lists win: ``exclude`` drops pairs (reason ``excluded``), ``include``
     adds them back whatever the automatic reason. Returns sorted pairs and the report."""
-    inc = {tuple(sorted(p)) for p in include}
-    exc = {tuple(sorted(p)) for p in exclude} - inc
+    inc: set[Pair] = {(min(p), max(p)) for p in include}
+    exc: set[Pair] = {(min(p), max(p)) for p in exclude} - inc
     enabled = {tuple(p) for p in pairs.tolist()}
     final = [(p, r) for p, r in report if p not in inc]
     final += [(p, "excluded") for p in sorted(exc) if p in enabled]

@@ -13,6 +13,7 @@ An SRDF is given as a path, as its text (anything starting with ``<``) or as a f
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
@@ -35,7 +36,9 @@ class Srdf:
     group_states: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
-def read_srdf(source: str | Path | IO[str] | IO[bytes], where: str = "srdf") -> Srdf:
+def read_srdf(
+    source: str | os.PathLike[str] | IO[str] | IO[bytes], where: str = "srdf"
+) -> Srdf:
     """Parse an SRDF (path, text or file object); a problem is a one-line ModelError."""
     from lxml import etree
 

@@ -24,15 +24,19 @@ import io
 import math
 import os
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..exceptions import ModelError
 from .files import KINDS
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 SUPPORTED = ("revolute", "continuous", "fixed")
 _PAD = 1e-9  # m added to fitted radii so every vertex stays inside after rounding
@@ -577,21 +581,31 @@ def _pair_names(spec, key: str, links: Sequence[str]) -> list[tuple[int, int]]:
     return out
 
 
+def _home(home: object) -> str | np.ndarray:
+    if isinstance(home, str):
+        return home
+    try:
+        return np.asarray(home, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"home: must be angles (rad) or a group_state name, got {home!r}") \
+            from None
+
+
 def load_urdf_robot(
-    source,
+    source: str | bytes | os.PathLike[str] | IO[str] | IO[bytes],
     base_link: str,
     tip_link: str,
-    package_dirs: Sequence[str | Path] = (),
-    bodies=None,
+    package_dirs: Sequence[str | os.PathLike[str]] = (),
+    bodies: Sequence[Mapping[str, Any]] | None = None,
     name: str | None = None,
     *,
-    srdf=None,
-    self_pairs=None,
-    home=None,
+    srdf: str | os.PathLike[str] | IO[str] | IO[bytes] | None = None,
+    self_pairs: Mapping[str, Sequence[Sequence[str]]] | None = None,
+    home: str | Sequence[float] | np.ndarray | None = None,
     samples: int = 1000,
     margin: float = 0.05,
     seed: int = 0,
-):
+) -> Robot:
     """Build a :class:`~redundancy.Robot` from the serial chain ``base_link`` -> ``tip_link``
     of a URDF (metres, radians; the world frame is ``base_link``'s frame).
 
@@ -675,10 +689,12 @@ def load_urdf_robot(
     pairs, report = pr.sampled_pairs(
         robot, body_links, sr.disabled if sr else (), samples, seed, margin
     )
-    q0, how = hm.choose_home(robot, pairs, sr.group_states if sr else {}, home, seed)
+    q0, how = hm.choose_home(
+        robot, pairs, sr.group_states if sr else {}, None if home is None else _home(home), seed
+    )
     pairs, at_home = pr.disable_at(robot, q0, pairs)
     spec = self_pairs or {}
-    if not isinstance(spec, dict) or set(spec) - {"include", "exclude"}:
+    if not isinstance(spec, Mapping) or set(spec) - {"include", "exclude"}:
         raise ModelError("self_pairs: must be a table with 'include' and/or 'exclude'")
     arr, rep = pr.apply_overrides(
         pairs,
