@@ -42,6 +42,9 @@ SUPPORTED = ("revolute", "continuous", "fixed")
 _PAD = 1e-9  # m added to fitted radii so every vertex stays inside after rounding
 _OVERRIDE_KEYS = {"link", "kind", "p0", "p1", "center", "radius"}
 _ERD = "example-robot-data"
+# Fitted primitive per (mesh file, scale), with the file's mtime: a mesh shared by several
+# links or arms (and every reload of an arm) is fitted once per process.
+_FITS: dict[tuple[str, str], tuple[tuple[int, np.ndarray, np.ndarray, float], int]] = {}
 
 
 @dataclass(frozen=True)
@@ -341,8 +344,13 @@ def min_enclosing_circle(pts: np.ndarray) -> tuple[np.ndarray, float]:
     """Smallest circle enclosing 2-D points (k, 2): ``(centre, radius)``.
 
     Randomised incremental construction (Welzl's idea, iterative): expected linear time.
-    The radius is recomputed from the centre at the end, so enclosure is exact.
+    It runs on the 2-D convex hull of the points when scipy is there (the circle is set by
+    hull points only; a mesh projects to far fewer of them). The radius is recomputed from
+    all points at the end, so enclosure is exact.
     """
+    all_pts = pts
+    if len(pts) > 16:
+        pts = _hull(pts)
     order = np.random.default_rng(0).permutation(len(pts))
     p = [(float(x), float(y)) for x, y in pts[order]]
 
@@ -365,7 +373,7 @@ def min_enclosing_circle(pts: np.ndarray) -> tuple[np.ndarray, float]:
                     if cc is not None:
                         c, r = cc
     c = np.array(c)
-    return c, float(np.max(np.linalg.norm(pts - c, axis=1)))
+    return c, float(np.max(np.linalg.norm(all_pts - c, axis=1)))
 
 
 def _capsule_along(t: np.ndarray, d: np.ndarray, rc: float) -> tuple[float, float, float, float]:
@@ -507,7 +515,13 @@ def _shape_rows(
             raise ModelError(f"{where}: box size must be 3 positive lengths")
         V = 0.5 * s * np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
     elif g.mesh is not None:
-        V = _mesh_vertices(g.mesh, urdf_dir, package_dirs)
+        f = resolve_uri(g.mesh.filename, urdf_dir, package_dirs)
+        key = (str(f.resolve()) if f.is_file() else str(f), repr(g.mesh.scale))
+        stamp = f.stat().st_mtime_ns if f.is_file() else 0
+        if _FITS.get(key, (None, -1))[1] != stamp:
+            _FITS[key] = (fit_primitive(_mesh_vertices(g.mesh, urdf_dir, package_dirs)), stamp)
+        kind, p0, p1, r = _FITS[key][0]
+        return [[k, kind, *pt(p0), *pt(p1), r]]
     else:
         raise ModelError(f"{where}: empty <geometry>")
     kind, p0, p1, r = fit_primitive(V)
