@@ -140,6 +140,7 @@ GOOD = 'base = "fig3_17_w1e-2"\n'
         (GOOD + "[scenes]\nspeed = [1, 2]\nvelocity_low = [0, 0, 0]\n", "scenes"),
         (GOOD + '[report]\nmetrics = ["nope"]\n', "report.metrics"),
         (GOOD + '[report.book]\n"dt" = [1]\n', 'report.book."dt"'),
+        (GOOD + '[grid]\n"dt" = [0.01]\n[report]\naxes = ["duration"]\n', "report.axes"),
         (GOOD + '[set]\n"tasks.obstacles.gain" = -1\n', "tasks.obstacles.gain"),
         (GOOD + "[grid\n", "not valid TOML"),
     ],

@@ -86,7 +86,8 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
     def numeric(vals):
         return all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)
 
-    axes = [a for a in spec.grid if numeric(a.values)][:2]
+    by_key = {a.key: a for a in spec.grid}
+    axes = [by_key[k] for k in spec.plot_axes if numeric(by_key[k].values)]
     if table is None or not len(table):
         return []
     if not axes:

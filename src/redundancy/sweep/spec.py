@@ -138,6 +138,7 @@ class SweepSpec:
     scenes: Scenes | None = None
     metrics: list[str] = field(default_factory=list)
     book: dict = field(default_factory=dict)  # column -> list of book values
+    plot_axes: list[str] = field(default_factory=list)  # the grid keys the plots span
 
     @property
     def base_dir(self) -> str:
@@ -347,11 +348,21 @@ def parse_sweep(path: str | Path) -> SweepSpec:
         if not isinstance(vals, list) or not all(_is_number(v) for v in vals):
             raise ScenarioError(f"{where}: must be a list of numbers")
         book[by_key[key].column] = [float(v) for v in vals]
+    grid_keys = [a.key for a in axes]
+    plot_axes = rep.raw("axes", grid_keys[:2])
+    if (
+        not isinstance(plot_axes, list)
+        or len(plot_axes) > 2
+        or (grid_keys and not plot_axes)
+        or any(k not in grid_keys for k in plot_axes)
+        or len(set(plot_axes)) != len(plot_axes)
+    ):
+        raise ScenarioError(f"report.axes: must list one or two [grid] keys among {grid_keys}")
     rep.done()
     top.done()
     spec = SweepSpec(
         name, title, path, base_path, base, seed, counts["samples"], counts["repeats"],
-        axes, raxes, scenes, metrics, book,
+        axes, raxes, scenes, metrics, book, plot_axes,
     )  # fmt: skip
     return spec
 
