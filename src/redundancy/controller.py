@@ -16,6 +16,8 @@ import numpy as np
 
 from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
+from .compiled.motion import MOT
+from .compiled.motion import move_all as _move_all
 from .compiled.step import (
     I_AXES,
     I_BODIES,
@@ -58,7 +60,7 @@ from .tasks import (
     PositionTask,
     SelfCollisionTask,
 )
-from .tasks.obstacles import obstacle_rows
+from .tasks.obstacles import motion_table, obstacle_rows
 from .tasks.orientation import FORMS
 
 _F64 = np.dtype(np.float64)
@@ -238,6 +240,11 @@ class Controller:
         self._prm0 = prm
         self._pairs0 = np.ascontiguousarray(robot.self_pairs, dtype=np.int64).reshape(-1, 2)
         obst = obstacle_rows(obstacles, 0.0) if obstacles else np.zeros((0, L.OBST))
+        # scripted motions, compiled (None when an obstacle moves by a user's own motion)
+        self._motions = (
+            motion_table(obstacles) if obstacles else (np.zeros((0, MOT)), np.zeros((1, 4)))
+        )
+        self._tmp = np.zeros(8)
         self._pack(self.path.segments, obst)
 
     def _pack(self, segments: np.ndarray, obst: np.ndarray) -> None:
@@ -354,6 +361,19 @@ class Controller:
             raise DivergenceError(f"step at t={t:.4f} s: {_STATUS.get(status, status)}")
         return self.qd
 
+    def run_chunk(self, q: np.ndarray, k0: int, m: int, dt: float, dsl, rows, frames, obs, crits):
+        """Steps k0 .. k0 + m - 1 of a run in one compiled call (see
+        :func:`redundancy.compiled.run.run_chunk`); None when the obstacles move by a motion
+        the compiled layer does not know. Used by :func:`redundancy.simulate`."""
+        if self._motions is None:
+            return None
+        from .compiled.run import run_chunk
+
+        mot, wp = self._motions
+        return run_chunk(
+            self._buf, self._idx, mot, wp, q, k0, m, dt, dsl, rows, frames, obs, crits, self._tmp
+        )
+
     def reset(self) -> None:
         """Forget the last command: the acceleration limit's reference q_dot_prev becomes 0
         (as at start, the arm at rest)."""
@@ -442,7 +462,12 @@ class Controller:
     def update_obstacles(self, t: float) -> None:
         """Move every obstacle of the ObstacleTask to its scripted state at time t (s)."""
         if self.obstacle_task is not None and self.obst.shape[0]:
-            self.obst[:] = obstacle_rows(self.obstacle_task.obstacles, as_scalar(t, "t"))
+            if t.__class__ is not float:
+                t = as_scalar(t, "t")
+            if self._motions is not None:
+                _move_all(self.obst, self._motions[0], self._motions[1], t, self._tmp)
+            else:
+                self.obst[:] = obstacle_rows(self.obstacle_task.obstacles, t)
 
     # ------------------------------------------------------------------ diagnostics
     @property

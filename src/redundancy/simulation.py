@@ -28,7 +28,7 @@ import numpy as np
 
 from ._validate import as_array, as_scalar
 from .compiled import layout as L
-from .controller import Controller
+from .controller import _STATUS, Controller
 from .exceptions import DivergenceError, InputError
 
 #: Steps a :class:`SimResult` keeps in full (about 2 kB each for a 7-joint arm with a few
@@ -263,6 +263,61 @@ class _Recorder:
         if self.taken - self.written == LOG_CHUNK:
             self.flush()
 
+    def record_block(self, k0: int, rows, frames, obs, crits) -> None:
+        """Steps k0 .. k0 + len(rows) - 1 from a compiled chunk (see
+        :func:`redundancy.compiled.run.run_chunk`): the same bookkeeping as :meth:`record`."""
+        m = rows.shape[0]
+        tags = [""] * m
+        crit7 = np.full((m, crits.shape[1], 7), np.nan)
+        for s in np.flatnonzero(np.any(crits[:, :, 0] >= 0, axis=1)):
+            tg, c = [], 0
+            for r in crits[s]:
+                kind = int(r[0])
+                if kind < 0:
+                    break
+                if kind == L.C_JL:
+                    tg.append(f"joint{int(r[1]) + 1}")
+                else:
+                    tg.append(f"{_KINDS[kind]}:{int(r[1])}-{int(r[2])}")
+                    crit7[s, c, :6], crit7[s, c, 6] = r[5:11], r[3]
+                    c += 1
+            tags[s] = ";".join(tg)
+        s = 0
+        while s < m:  # up to the next flush of the sink's chunk
+            e = min(m, s + LOG_CHUNK - (k0 + s - self.written))
+            a, b = k0 + s - self.written, k0 + e - self.written
+            self.chunk[a:b] = rows[s:e]
+            self.chunk_active.extend(tags[s:e])
+            if self.stride == 1:
+                i0, i1 = self.kept, self.kept + (e - s)
+                self.data[i0:i1] = rows[s:e]
+                self.frames[i0:i1] = frames[s:e]
+                if self.o:
+                    self.obst[i0:i1] = obs[s:e, :, :8]
+                    self.soi[i0:i1] = obs[s:e, :, 8:]
+                self.crit[i0:i1] = crit7[s:e]
+                del self.active[i0:]
+                self.active.extend(tags[s:e])
+                self.kept = i1
+            else:
+                for j in range(s, e):
+                    i = self.kept
+                    self.data[i] = rows[j]
+                    self.frames[i] = frames[j]
+                    if self.o:
+                        self.obst[i], self.soi[i] = obs[j, :, :8], obs[j, :, 8:]
+                    self.crit[i] = crit7[j]
+                    if i < len(self.active):
+                        self.active[i] = tags[j]
+                    else:
+                        self.active.append(tags[j])
+                    self.kept += 1 if (k0 + j) % self.stride == 0 else 0
+            self.last = k0 + e - 1
+            self.taken = k0 + e
+            if self.taken - self.written == LOG_CHUNK:
+                self.flush()
+            s = e
+
     def _keep(self, i: int, row, tag: str, crit_rows, controller: Controller) -> None:
         self.data[i] = row
         self.frames[i] = controller.frames  # computed by the step itself
@@ -351,6 +406,7 @@ def simulate(
     progress: bool = False,
     log=None,
     max_samples: int = MAX_SAMPLES,
+    compiled: bool = True,
 ) -> SimResult:
     """Run ``controller`` from ``q0`` (rad) for ``duration`` s with step ``dt`` s.
 
@@ -364,6 +420,9 @@ def simulate(
             ('' when the run completed). An OSError from it stops the run
             (``SimResult.write_error``).
         max_samples: steps the result keeps in full (see :data:`MAX_SAMPLES`).
+        compiled: run in compiled chunks of :data:`RUN_CHUNK` steps (obstacle motions, step,
+            Euler and logging in one call) when the obstacles move by scripted motions;
+            False (or a motion of the user's own) runs the Python loop, the reference.
     """
     q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
     controller.dt = h  # the hard limits look one control period ahead
@@ -380,7 +439,10 @@ def simulate(
             log.start(rec.names)
         if progress:
             bar = _progress_bar(controller, q, steps)
-        for k in range(steps):
+        ran = None
+        if compiled:
+            ran = _run_compiled(controller, q, h, steps, rec, bar, bounds, growth, max_err)
+        for k in range(steps if ran is None else 0):
             t = k * h
             controller.update_obstacles(t)
             try:
@@ -395,6 +457,8 @@ def simulate(
             q += h * qd
             if bar is not None:
                 bar.update(1)
+        if ran is not None:
+            stop = ran
     except KeyboardInterrupt as exc:
         name = getattr(exc, "name", "SIGINT")
         name = "Ctrl-C" if name == "SIGINT" else name
@@ -408,6 +472,60 @@ def simulate(
     if write_error is not None and not stop:
         stop = f"cannot write {write_error.filename}: {write_error.strerror or write_error}"
     return rec.result(stop, write_error)
+
+
+_KINDS = {L.C_OBST: "obstacle", L.C_SELF: "self"}
+_DSL = np.array(_DIAG_SLICES, dtype=np.int64)
+#: Steps per compiled call of a run (between two calls Python sees Ctrl-C and the log).
+RUN_CHUNK = 250
+
+
+def _run_compiled(controller, q, h, steps, rec, bar, bounds, growth, max_err):
+    """The run in compiled chunks; returns the stop reason ('' when it completed), or None
+    when the controller cannot run compiled (an obstacle with a motion of the user's own)."""
+    n = controller.robot.n
+    width = len(rec.names)
+    o = controller.obst.shape[0]
+    cmax = controller.crit.shape[0]
+    m = min(RUN_CHUNK, steps)
+    rows = np.full((m, width), np.nan)
+    frames = np.zeros((m, n + 1, 4, 4))
+    obs = np.zeros((m, o, 16))
+    crits = np.zeros((m, cmax, L.CRIT))
+    dd = np.zeros(L.DIAG)
+    i_ep, i_eo = rec.names.index("ep_norm"), rec.names.index("eo_norm")
+    k = 0
+    while k < steps:
+        c = min(m, steps - k)
+        got = controller.run_chunk(q, k, c, h, _DSL, rows, frames, obs, crits)
+        if got is None:
+            return None
+        done, status = got
+        # the Python loop's checks, on the recorded rows: the first that stops the run
+        stop, upto = "", done
+        qd_all = rows[:done, 1 + n : 1 + 2 * n]
+        bad = ~np.all(np.isfinite(qd_all), axis=1)
+        bad |= np.any(np.abs(qd_all) > bounds, axis=1) | np.any(h * np.abs(qd_all) > STEP_BOUND, 1)
+        if max_err is not None:
+            bad |= rows[:done, i_ep] > max_err
+        bad |= (k + np.arange(done)) % growth.every == 0  # the growth test's own steps
+        for s in np.flatnonzero(bad):
+            dd[L.D_EPN], dd[L.D_EON] = rows[s, i_ep], rows[s, i_eo]
+            qd = rows[s, 1 + n : 1 + 2 * n]
+            stop = _stop_reason(qd, bounds, (k + s) * h, dd, max_err, growth, k + int(s))
+            if stop:
+                upto = int(s) + 1
+                break
+        rec.record_block(k, rows[:upto], frames[:upto], obs[:upto], crits[:upto])
+        if bar is not None:
+            bar.update(upto)
+        if stop:
+            return stop
+        if status:
+            t = (k + done) * h
+            return f"step at t={t:.4f} s: {_STATUS.get(status, status)}"
+        k += done
+    return ""
 
 
 def _progress_bar(controller: Controller, q, steps: int):

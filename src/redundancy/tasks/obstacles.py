@@ -176,3 +176,37 @@ def obstacle_rows(obstacles: list, t: float) -> np.ndarray:
 
 
 __all__ = ["MovingObstacle", "ObstacleTask", "obstacle_rows"]
+
+
+def motion_table(obstacles: list):
+    """(mot (o, MOT), wp (w, 4)) for :func:`redundancy.compiled.motion.move_all`, or None
+    when an obstacle moves by a motion the compiled layer does not know (a user's own)."""
+    from ..compiled import motion as cm
+    from ..motion import Linear, Periodic, Static, Waypoints
+
+    mot = np.zeros((len(obstacles), cm.MOT))
+    wps: list[np.ndarray] = []
+    nwp = 0
+    for k, ob in enumerate(obstacles):
+        m, row = ob.motion, mot[k]
+        row[cm.M_REAL : cm.M_REAL + 8] = ob.row
+        row[cm.M_SOI : cm.M_SOI + 8] = ob.soi_row
+        if type(m) is Static:
+            row[cm.M_KIND] = cm.K_STATIC
+        elif type(m) is Linear:
+            row[cm.M_KIND] = cm.K_LINEAR
+            row[cm.M_T0], row[cm.M_T1] = m.t_start, m.t_stop
+            row[cm.M_V : cm.M_V + 3] = m.velocity_mps
+        elif type(m) is Periodic:
+            row[cm.M_KIND] = cm.K_PERIODIC
+            row[cm.M_V : cm.M_V + 3] = m.amplitude
+            row[cm.M_PERIOD], row[cm.M_PHASE] = m.period, m.phase
+        elif type(m) is Waypoints:
+            row[cm.M_KIND] = cm.K_WAYPOINTS
+            row[cm.M_WOFF], row[cm.M_WCNT] = nwp, m.times.size
+            wps.append(np.column_stack([m.times, m.points]))
+            nwp += m.times.size
+        else:
+            return None
+    wp = np.vstack(wps) if wps else np.zeros((1, 4))
+    return mot, np.ascontiguousarray(wp)
