@@ -103,7 +103,10 @@ class Controller:
         tasks: any of PositionTask, OrientationTask (sharing one Path), JointLimitTask,
             ObstacleTask, SelfCollisionTask; at most one of each kind.
         damping: FixedDamping or VariableDamping.
-        diagnostics: compute the condition number and the self distances every step.
+        diagnostics: compute the condition number and the smallest self distance in every
+            step (about 2-3 us of a 5-7 us step). Off by default: ``value("cond")`` and
+            ``value("dmin_self")`` then compute them on demand from the last step's
+            kinematics; :func:`redundancy.simulate` turns them on, since it logs them.
         exact_below: the reported smallest obstacle and self distances are exact below this
             distance (m); above it they are the capsule lower bound (exact for spheres and
             capsules, within the end-cap difference for flat cylinders), which spares the
@@ -127,7 +130,7 @@ class Controller:
         tasks,
         damping=None,
         *,
-        diagnostics: bool = True,
+        diagnostics: bool = False,
         exact_below: float = 0.1,
         speed_limits: bool = False,
         solver: str = "wdls",
@@ -495,7 +498,47 @@ class Controller:
         1 relaxed, 2 iteration cap)."""
         if name not in DIAG_NAMES:
             raise InputError(f"unknown diagnostic {name!r}; choose from {sorted(DIAG_NAMES)}")
-        return float(self.diag[DIAG_NAMES[name]])
+        v = float(self.diag[DIAG_NAMES[name]])
+        if (
+            self.prm[L.P_COND] <= 0.0
+            and name in ("cond", "dmin_self")
+            and self.diag[L.D_STATUS] == 0
+        ):
+            v = self._on_demand(name, v)
+        return v
+
+    @property
+    def diagnostics(self) -> bool:
+        """Whether every step computes the condition number and the self distances."""
+        return bool(self.prm[L.P_COND] > 0.0)
+
+    @diagnostics.setter
+    def diagnostics(self, on: bool) -> None:
+        self.prm[L.P_COND] = 1.0 if on else 0.0
+
+    def _on_demand(self, name: str, value: float) -> float:
+        """cond / dmin_self of the last step, from its own frames, when the step skipped them."""
+        n = self.robot.n
+        o = 16 * (n + 1) + 16
+        J = self.ws[o : o + 6 * n].reshape(6, n)
+        if not np.any(J):
+            return value  # no step yet
+        if name == "cond":
+            s = np.linalg.svd(J, compute_uv=False)
+            return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+        if not np.isinf(value):
+            return value  # the self-collision task computed it
+        from .tasks.base import row_distance
+
+        F = self.frames
+        W = np.empty((self.robot.bodies.shape[0], 8))
+        for j, b in enumerate(self.robot.bodies):
+            T = F[int(b[0])]
+            W[j, 0] = b[1]
+            W[j, 1:4] = T[:3, :3] @ b[2:5] + T[:3, 3]
+            W[j, 4:7] = T[:3, :3] @ b[5:8] + T[:3, 3]
+            W[j, 7] = b[8]
+        return min((row_distance(W[a], W[b])[0] for a, b in self.pairs), default=float("inf"))
 
     def active(self) -> list[Constraint]:
         """The additional tasks active in the last step."""

@@ -426,6 +426,7 @@ def simulate(
     """
     q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
     controller.dt = h  # the hard limits look one control period ahead
+    controller.diagnostics = True  # the log has cond and dmin_self in every row
     bounds = rate_bounds(controller.robot.velocity)
     growth = _Growth(h)
     rec = _Recorder(controller, steps, max_samples, log)
