@@ -23,37 +23,54 @@ def z_to(u: np.ndarray) -> np.ndarray:
     return rotation(v / s, float(np.arctan2(s, float(z @ u))))
 
 
-def frames(P: np.ndarray, axes: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """World frames {1}..{n+1}: F_1 = P_0, F_{i+1} = F_i Rot(a_i, q_i) P_i."""
+def _prismatic(jtype, n: int) -> np.ndarray:
+    return np.zeros(n, bool) if jtype is None else np.asarray(jtype) == 1.0
+
+
+def frames(P: np.ndarray, axes: np.ndarray, q: np.ndarray, jtype=None) -> np.ndarray:
+    """World frames {1}..{n+1}: F_1 = P_0, F_{i+1} = F_i Rot(a_i, q_i) P_i, or
+    F_i Trans(a_i q_i) P_i for a prismatic joint (``jtype[i] == 1``, q_i in m)."""
     n = len(axes)
+    pri = _prismatic(jtype, n)
     out = np.empty((n + 1, 4, 4))
     out[0] = P[0]
     for i in range(n):
-        rot = np.eye(4)
-        rot[:3, :3] = rotation(axes[i], q[i])
-        out[i + 1] = out[i] @ rot @ P[i + 1]
+        move = np.eye(4)
+        if pri[i]:
+            move[:3, 3] = axes[i] * q[i]
+        else:
+            move[:3, :3] = rotation(axes[i], q[i])
+        out[i + 1] = out[i] @ move @ P[i + 1]
     return out
 
 
-def jacobian(P: np.ndarray, axes: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """End-effector geometric Jacobian [J_P; J_O] (6, n), world frame."""
-    F = frames(P, axes, q)
+def jacobian(P: np.ndarray, axes: np.ndarray, q: np.ndarray, jtype=None) -> np.ndarray:
+    """End-effector geometric Jacobian [J_P; J_O] (6, n), world frame: column i is
+    [z_i x (p_e - p_i); z_i] for a revolute joint, [z_i; 0] for a prismatic one."""
+    F = frames(P, axes, q, jtype)
     n = len(axes)
+    pri = _prismatic(jtype, n)
     pe = F[n, :3, 3]
     J = np.zeros((6, n))
     for i in range(n):
         z = F[i, :3, :3] @ axes[i]
-        J[:3, i] = np.cross(z, pe - F[i, :3, 3])
-        J[3:, i] = z
+        if pri[i]:
+            J[:3, i] = z
+        else:
+            J[:3, i] = np.cross(z, pe - F[i, :3, 3])
+            J[3:, i] = z
     return J
 
 
-def point_jacobian(P: np.ndarray, axes: np.ndarray, q: np.ndarray, link: int, p) -> np.ndarray:
+def point_jacobian(
+    P: np.ndarray, axes: np.ndarray, q: np.ndarray, link: int, p, jtype=None
+) -> np.ndarray:
     """Linear Jacobian (3, n) of a world point ``p`` fixed to ``link`` (eq. 3.3.14)."""
-    F = frames(P, axes, q)
+    F = frames(P, axes, q, jtype)
     n = len(axes)
+    pri = _prismatic(jtype, n)
     J = np.zeros((3, n))
     for k in range(min(link, n)):
         z = F[k, :3, :3] @ axes[k]
-        J[:, k] = np.cross(z, np.asarray(p) - F[k, :3, 3])
+        J[:, k] = z if pri[k] else np.cross(z, np.asarray(p) - F[k, :3, 3])
     return J

@@ -48,13 +48,16 @@ class Configuration:
         self.frames = r.frames(self.q)
         self.axes = np.einsum("nij,nj->ni", self.frames[:-1, :3, :3], r.axes)
         self.origins = self.frames[:-1, :3, 3].copy()
-        self.jacobian = rk.jacobian(r.P, r.axes, self.q)
+        self.jacobian = rk.jacobian(r.P, r.axes, self.q, r.jtype)
 
     def point_jacobian(self, link: int, p: np.ndarray) -> np.ndarray:
         """Linear Jacobian (3, n) of world point ``p`` (m) fixed to ``link`` (eq. 3.3.14)."""
         J = np.zeros((3, self.robot.n))
         for k in range(link):
-            J[:, k] = np.cross(self.axes[k], p - self.origins[k])
+            if self.robot.jtype[k] == 1.0:  # prismatic: the point moves along the axis
+                J[:, k] = self.axes[k]
+            else:
+                J[:, k] = np.cross(self.axes[k], p - self.origins[k])
         return J
 
     def bodies_world(self) -> np.ndarray:
