@@ -83,7 +83,7 @@ def _bad_float(v):
     return not (v - v == 0.0)  # NaN or +-inf
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, r1, a, d, w):
     """One Newton correction of (x, u) on the equality QP of the active set, from the factors.
 
@@ -135,7 +135,7 @@ def _correct(q, A, S, JT, R, H, g, C, lbx, ubx, lb, ub, x, u, r1, a, d, w):
         u[j] += w[j]
 
 
-@nb.njit(cache=True, fastmath=FASTMATH)
+@nb.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     """Solve the QP above; returns the status (0 optimal, 1 infeasible, 2 max_iter reached,
     3 H not positive definite, 4 bad shapes or NaN/inf where not allowed).
@@ -328,6 +328,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
             pnorm = rn[p - nv]
             b = lb[p - nv] if side > 0 else ub[p - nv]
         u[q] = 0.0
+        d_ok = False
 
         # --- step 2: move until p is satisfied (add it) or an active multiplier hits 0
         while True:
@@ -335,8 +336,10 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                 _finish(q, it, A, S, u, lam, iws)
                 return MAX_ITER
             it += 1
-            # d = J^T n+ with n+ = side * n_p
-            if p < nv:
+            # d = J^T n+ with n+ = side * n_p (after a drop it is already rotated along)
+            if d_ok:
+                pass
+            elif p < nv:
                 for j in range(nv):
                     d[j] = side * JT[j, p]
             else:
@@ -457,3 +460,7 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
                     y1 = JT[j + 1, i]
                     JT[j, i] = c * y0 + sn * y1
                     JT[j + 1, i] = c * y1 - sn * y0
+                y0 = d[j]
+                d[j] = c * y0 + sn * d[j + 1]
+                d[j + 1] = c * d[j + 1] - sn * y0
+            d_ok = True
