@@ -259,7 +259,7 @@ def example_robot_data_dir() -> Path:
     for d in cands:
         if (d / "robots").is_dir():
             return d
-    raise ModelError(f"this needs the {_ERD!r} package: pip install {_ERD}")
+    raise ModelError(f"the {_ERD!r} package is not installed: pip install {_ERD}")
 
 
 def _search_dirs(urdf_dir: Path | None, package_dirs: Iterable[str | Path]):
