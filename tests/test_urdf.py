@@ -594,3 +594,27 @@ def test_a_run_that_starts_singular_or_in_contact_warns():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert warn_start(r, r.home) == []
+
+
+def test_home_given_by_name_or_angles_and_default_pairs():
+    r = rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF, home="ready")
+    np.testing.assert_array_equal(r.home, [0.3, 0.2, 0.1, 1.0, 1.0])
+    with pytest.raises(ModelError, match="home: group_state 'partial' does not set joint 'j2'"):
+        rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF, home="partial")
+    with pytest.raises(ModelError, match=r"home: no group_state 'nope' in the SRDF"):
+        rd.Robot.from_urdf(ARM, "world", "tool", srdf=SRDF, home="nope")
+    # a given home where enabled pairs overlap: those pairs are left out as "default"
+    from redundancy.model.pairs import pair_distances, sample_configurations
+
+    free = rd.Robot.from_urdf(ARM, "world", "tool")
+    q = next((q for q in sample_configurations(free, 2000, seed=9)
+              if pair_distances(free, q, free.self_pairs).min() < 0), None)
+    if q is None:
+        pytest.skip("no sampled configuration of arm.urdf has an enabled pair in contact")
+    hit = {tuple(p) for p, d in zip(free.self_pairs.tolist(),
+                                    pair_distances(free, q, free.self_pairs), strict=True)
+           if d < 0}
+    r = rd.Robot.from_urdf(ARM, "world", "tool", home=q)
+    np.testing.assert_array_equal(r.home, q)
+    assert {p for p, why in r.pair_report if why == "default"} == hit
+    assert not hit & {tuple(p) for p in r.self_pairs.tolist()}

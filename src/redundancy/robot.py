@@ -175,7 +175,7 @@ class Robot:
     @classmethod
     def from_urdf(
         cls,
-        source: str | PathLike[str] | IO[str] | IO[bytes],
+        source: str | bytes | PathLike[str] | IO[str] | IO[bytes],
         base_link: str,
         tip_link: str,
         package_dirs: Sequence[str | PathLike[str]] = (),
