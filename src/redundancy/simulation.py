@@ -14,9 +14,9 @@ A run that is interrupted (Ctrl-C, SIGTERM, SIGHUP under the CLI) or diverges ke
 step logged so far and says where and why it stopped. Divergence (see :func:`divergence`):
 non-finite rates; a joint rate above :data:`RATE_FACTOR` x the robot's speed limit
 ``robot.velocity`` (or above :data:`RATE_BOUND` rad/s for a joint without one); a step
-dt |q_dot_i| above :data:`STEP_BOUND` rad; or a tracking error that grows without bound (more than doubles in each of
-:data:`GROWTH_WINDOWS` consecutive windows of :data:`GROWTH_WINDOW` s while above
-:data:`GROWTH_FLOOR`).
+dt |q_dot_i| above :data:`STEP_BOUND` rad; or a tracking error that grows without bound
+(more than doubles in each of :data:`GROWTH_WINDOWS` consecutive windows of
+:data:`GROWTH_WINDOW` s while above :data:`GROWTH_FLOOR`). Reference: docs/scenarios.md.
 """
 
 from __future__ import annotations
@@ -355,10 +355,10 @@ def simulate(
             None never stops on the error.
         progress: show a progress bar (tqdm) when the run takes longer than about 1 s.
         log: a sink for the rows as the run goes (e.g.
-            :class:`redundancy.outputs.log.LogWriter`): ``start(names)``, then
-            ``write(rows, active, first)`` (``first`` the index of the first row) every :data:`LOG_CHUNK` steps, then ``finish(reason)``
-            ('' when the run completed). An OSError from it stops the run
-            (``SimResult.write_error``).
+            :class:`redundancy.outputs.log.LogWriter`): ``start(names)``; then every
+            :data:`LOG_CHUNK` steps ``write(rows, active, first)``, ``first`` the index of
+            the first row; then ``finish(reason)`` ('' when the run completed). An OSError
+            from it stops the run (``SimResult.write_error``).
         max_samples: steps the result keeps in full (see :data:`MAX_SAMPLES`).
     """
     q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
