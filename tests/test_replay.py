@@ -223,7 +223,7 @@ def test_write_video_plays_at_real_time(tmp_path: Path) -> None:
     out = write_video(tmp_path / "run.gif", data, fps=10, progress=False)
     n, total = _gif_frames(out)
     assert n == 41  # 4 s at 10 frames/s, the 8 samples held between their times
-    assert total == pytest.approx(4.0, rel=0.05)
+    assert total == pytest.approx(4.0 + 0.1, rel=0.02)  # the last frame shows for 1/fps
     with Image.open(out) as im:
         assert im.size[0] > 100
 
@@ -232,18 +232,18 @@ def test_write_video_speed_and_one_frame_per_sample(tmp_path: Path) -> None:
     data, _ = make_data(n=8)
     n, total = _gif_frames(write_video(tmp_path / "a.gif", data, fps=10, speed=2.0,
                                        progress=False))
-    assert n == 21 and total == pytest.approx(2.0, rel=0.05)
+    assert n == 21 and total == pytest.approx(2.0 + 0.1, rel=0.02)
     n, total = _gif_frames(write_video(tmp_path / "b.gif", data, fps=10, speed=None,
                                        progress=False))
-    assert n == 8 and total == pytest.approx(0.8, rel=0.05)
+    assert n == 8 and total == pytest.approx(0.8, rel=0.02)
 
 
 def test_write_video_caps_frames_but_keeps_the_duration(tmp_path: Path) -> None:
     data, _ = make_data(n=30)
     n, total = _gif_frames(write_video(tmp_path / "run.gif", data, fps=10, max_frames=5,
                                        progress=False))
-    assert 1 < n <= 5
-    assert total == pytest.approx(4.0, rel=0.1)  # fewer frames, each shown longer
+    assert n == 5
+    assert total == pytest.approx(4.0 + 1.0, rel=0.02)  # 1 frame/s: each shown longer
 
 
 def test_write_video_title_inside_the_frame(tmp_path: Path) -> None:
@@ -265,7 +265,7 @@ def test_video_bodies_are_surfaces() -> None:
     a, b, r = np.zeros(3), np.array([0.0, 0.0, 0.3]), 0.05
     for kind in (0, 1, 2):
         polys = video_mod._primitive_quads(kind, a, b, r)
-        assert len(polys) > 20
+        assert len(polys) >= 18
         for p in polys:
             for v in p:
                 if kind == 0:

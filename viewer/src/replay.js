@@ -413,10 +413,10 @@ function niceLength(x) {
 const scaleLen = niceLength(bounds.size / 4);
 {
   const mS = new THREE.MeshBasicMaterial({ color: COLORS.scale });
-  const r = bounds.size * 0.0025;
+  const r = bounds.size * 0.004;
   const z = Math.min(bounds.minZ, 0) + r;
   const x0 = bounds.center.x - scaleLen / 2;
-  const y0 = bounds.center.y - bounds.size * 0.45;
+  const y0 = bounds.center.y - bounds.size * 0.22;
   const bar = new Primitive(mS, scene);
   bar.set(KIND_CYLINDER, [x0, y0, z], [x0 + scaleLen, y0, z], r);
   for (const x of [x0, x0 + scaleLen]) {

@@ -160,20 +160,21 @@ def _hex_rgb(h: str) -> np.ndarray:
 
 
 def _frame_samples(t: np.ndarray, fps: float, speed: float | None,
-                   max_frames: int) -> tuple[np.ndarray, float]:
-    """(sample index of each frame, frame rate to write). ``speed`` = 1: real time, frames
+                   max_frames: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """(sample index of each frame, run time shown by each frame, frame rate to write). ``speed`` = 1: real time, frames
     at t0 + k speed / fps, each showing the last sample at or before its time; more than
     ``max_frames`` frames lower the rate instead (the duration stays real). ``speed`` None:
     one frame per sample (subsampled evenly to ``max_frames``) at ``fps``."""
     if speed is None:
-        return subsample_indices(t.shape[0], max_frames), float(fps)
+        idx = subsample_indices(t.shape[0], max_frames)
+        return idx, t[idx], float(fps)
     dur = float(t[-1] - t[0])
     if dur <= 0 or t.shape[0] == 1:
-        return np.zeros(1, int), float(fps)
+        return np.zeros(1, int), t[:1], float(fps)
     n = min(int(np.floor(dur * fps / speed + 1e-9)) + 1, max_frames)
     times = np.linspace(t[0], t[-1], n)
     idx = np.clip(np.searchsorted(t, times + 1e-12, side="right") - 1, 0, t.shape[0] - 1)
-    return idx, (n - 1) * speed / dur
+    return idx, times, (n - 1) * speed / dur
 
 
 def _bounds(d: ReplayData) -> tuple[np.ndarray, float]:
@@ -234,7 +235,7 @@ def write_video(
     if speed is not None and not (isinstance(speed, int | float) and speed > 0):
         raise InputError(f"speed must be > 0 or None, got {speed!r}")
     d = validate_replay_data(data)
-    idx, rate = _frame_samples(d.t, float(fps), speed, max_frames)
+    idx, clock_times, rate = _frame_samples(d.t, float(fps), speed, max_frames)
     d = take_samples(d, idx)
 
     fig = Figure(figsize=(6.4, 4.8), dpi=dpi)
@@ -308,7 +309,7 @@ def write_video(
                     ln.set_visible(True)
                 else:
                     ln.set_visible(False)
-            clock.set_text(f"t = {d.t[i]:.2f} s" + (f"  ({speed:g}x)" if speed not in (None, 1)
+            clock.set_text(f"t = {clock_times[i]:.2f} s" + (f"  ({speed:g}x)" if speed not in (None, 1)
                                                       else ""))
             writer.grab_frame()
             bar.update()
