@@ -161,10 +161,12 @@ def _hex_rgb(h: str) -> np.ndarray:
 
 def _frame_samples(t: np.ndarray, fps: float, speed: float | None,
                    max_frames: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """(sample index of each frame, run time shown by each frame, frame rate to write). ``speed`` = 1: real time, frames
-    at t0 + k speed / fps, each showing the last sample at or before its time; more than
-    ``max_frames`` frames lower the rate instead (the duration stays real). ``speed`` None:
-    one frame per sample (subsampled evenly to ``max_frames``) at ``fps``."""
+    """(sample index of each frame, run time shown by each frame, frame rate to write).
+
+    ``speed`` = 1: real time, frames at t0 + k speed / fps, each showing the last sample at
+    or before its time; more than ``max_frames`` frames lower the rate instead (the duration
+    stays real). ``speed`` None: one frame per sample (subsampled evenly to ``max_frames``)
+    at ``fps``."""
     if speed is None:
         idx = subsample_indices(t.shape[0], max_frames)
         return idx, t[idx], float(fps)
@@ -309,8 +311,8 @@ def write_video(
                     ln.set_visible(True)
                 else:
                     ln.set_visible(False)
-            clock.set_text(f"t = {clock_times[i]:.2f} s" + (f"  ({speed:g}x)" if speed not in (None, 1)
-                                                      else ""))
+            fast = f"  ({speed:g}x)" if speed not in (None, 1) else ""
+            clock.set_text(f"t = {clock_times[i]:.2f} s{fast}")
             writer.grab_frame()
             bar.update()
     return out
