@@ -150,7 +150,8 @@ def _fill(check: dict, columns: dict) -> dict:
         check["ok"] = passes(check)
         bk = (f"{_fmt(book[0] * d)}..{_fmt(book[1] * d)}" if isinstance(book, list | tuple)
               else _fmt(book * d))
-        check["shown"] = (f"{check['text']}: {_fmt(check['a_val'] * d)} vs book {bk} {u}, "
+        us = f" {u}" if u else ""
+        check["shown"] = (f"{check['text']}: {_fmt(check['a_val'] * d)} vs book {bk}{us}, "
                           f"ours/book {check['ratio']:.2f}"
                           + (f" (within {FACTOR:g}×) ✓" if check["ok"]
                              else f" (outside {FACTOR:g}×) ✗"))
@@ -270,8 +271,10 @@ def fig_3_13(runs, out: Path):
               order(Q(D, "cond"), "<=", 105.0, "max cond (20 I) <= 105"),
               magnitude(Q(A, "cond"), 403.0, "max cond (W_v = I)")],
              why="Arm geometry: our stand-in's path passes further from a singular "
-                 "configuration than the real REDIESTRO's (cond of [J_P; J_O] in SI units; "
-                 "no weight or gain moves the arm's singular set).", units="-"),
+                 "configuration than the real REDIESTRO's. Not the units: with J_P in m, mm "
+                 "or divided by L the peaks are 63 / 23, 16 144 / 5 414, 77 / 26 against the "
+                 "book's 403 / 105 (docs/rediestro.md); no weight or gain moves the singular "
+                 "set.", units="-"),
         _row("3.13(a,d)", "W_v = 20 I: both maximum errors much smaller than with W_v = I",
              "much smaller maximum errors with W_v = 20 I",
              [order(Q(D, "ep_norm"), "<", Q(A, "ep_norm", scale=0.5),
