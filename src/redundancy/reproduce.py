@@ -247,20 +247,20 @@ def fig_3_12(runs, out: Path):
 
 def fig_3_13(runs, out: Path):
     files = []
-    for tag, name, wv in (("abc", "fig3_13abc", 1), ("def", "fig3_13def", 20)):
+    for tag, name, wv in (("abc", "fig3_13abc", "I"), ("def", "fig3_13def", "20 I")):
         _, r = runs(name)
         c = r.columns
         p = [f"fig3_13{x}.png" for x in tag]
         files += [
             plot_series(c["t"], [c["epx"] * 1e3, c["epy"] * 1e3, c["epz"] * 1e3],
                         "position error (mm)",
-                        f"Fig. 3.13({tag[0]}): position error, W_v = {wv} I", out / p[0],
+                        f"Fig. 3.13({tag[0]}): position error, W_v = {wv}", out / p[0],
                         labels=["x", "y", "z"]),
             plot_series(c["t"], [c["eox"], c["eoy"], c["eoz"]], "orientation error (rad)",
-                        f"Fig. 3.13({tag[1]}): orientation error, W_v = {wv} I", out / p[1],
+                        f"Fig. 3.13({tag[1]}): orientation error, W_v = {wv}", out / p[1],
                         labels=["x", "y", "z"]),
             plot_series(c["t"], [c["cond"]], "condition number",
-                        f"Fig. 3.13({tag[2]}): condition number of [J_P; J_O], W_v = {wv} I",
+                        f"Fig. 3.13({tag[2]}): condition number of [J_P; J_O], W_v = {wv}",
                         out / p[2]),
         ]
     A, D = "fig3_13abc", "fig3_13def"
