@@ -140,7 +140,9 @@ def chunks(runs: list[dict], size: int) -> list[list[dict]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
 
 
-def connect(address: str, source: str = "--scheduler", timeout: float = 3.0):
+def connect(
+    address: str, source: str = "--scheduler", timeout: float = 3.0, worker_timeout: float = 30.0
+):
     """A Client on an existing scheduler (tcp:// or tls://). A malformed address or
     nothing listening is a one-line error after at most ``timeout`` s."""
     import socket
@@ -157,10 +159,18 @@ def connect(address: str, source: str = "--scheduler", timeout: float = 3.0):
         why = exc.strerror or type(exc).__name__
         raise InputError(f"{source} {address}: no scheduler listening ({why})") from None
     try:
-        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+        client = Client(address, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{source} {address}: no Dask scheduler answered ({msg})") from None
+    try:  # a scheduler without workers would leave the sweep waiting forever
+        client.wait_for_workers(1, timeout=worker_timeout)
+    except (TimeoutError, OSError):
+        client.close()
+        raise InputError(
+            f"{source} {address}: the scheduler has no workers (waited {worker_timeout:g} s)"
+        ) from None
+    return client
 
 
 def local_cluster(n_workers: int):
