@@ -109,7 +109,7 @@ def warm(scenario: dict, base_dir: str) -> float:
     t0 = time.perf_counter()
     try:
         run_one(scenario, 0, base_dir)
-    except Exception:  # noqa: BLE001 - the base need not be a valid run; its runs say why
+    except Exception:  # the base need not be a valid run; its runs say why
         return 0.05  # a guess for the chunk size
     return time.perf_counter() - t0
 
@@ -123,7 +123,7 @@ def warm_worker(scenario: dict, base_dir: str) -> float:
         doc = copy.deepcopy(scenario)
         doc["duration"] = doc.get("dt", 0.01)
         build_scenario(doc, base_dir).run()
-    except Exception:  # noqa: BLE001 - a run that fails is reported by its chunk
+    except Exception:  # a run that fails is reported by its chunk
         pass
     return time.perf_counter() - t0
 
@@ -218,7 +218,7 @@ def execute(
         for fut in as_completed(futures, loop=client.loop):
             try:
                 rows = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a lost worker, a broken pickle...
+            except Exception as exc:  # a lost worker, a broken pickle...
                 lost += sizes[fut.key]
                 reason = reason or f"{type(exc).__name__}: {exc}".splitlines()[0]
                 continue
