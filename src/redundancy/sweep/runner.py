@@ -26,33 +26,43 @@ CHUNK_SECONDS = 2.0
 
 
 def metrics(result, scenario) -> dict:
-    """One row of metrics of a finished simulation (SI units)."""
+    """One row of metrics of a finished simulation (SI units). Extremes come from the
+    result's ``stats`` (over every step) when it has them, else from its columns."""
     c = result.columns
+    stats = getattr(result, "stats", None) or {}
+    kept = len(result)
 
-    def agg(name, fn):
-        v = c[name][np.isfinite(c[name])] if len(result) else np.array([])
-        return float(fn(v)) if v.size else math.nan
+    def agg(name: str, kind: str) -> float:
+        v = stats.get(kind, {}).get(name)
+        if v is None and name in c and kept:
+            x = c[name][np.isfinite(c[name])]
+            v = (x.min() if kind == "min" else x.max()) if x.size else None
+        return float(v) if v is not None and np.isfinite(v) else math.nan
 
-    n = scenario.robot.n
+    def last(name: str) -> float:
+        return float(c[name][-1]) if kept else math.nan
+
+    # smallest distance to a limit over the run: per joint, min q - lower and upper - max q
     lo, hi = np.asarray(scenario.robot.lower), np.asarray(scenario.robot.upper)
-    margin = math.nan
-    if len(result):
-        q = np.stack([c[f"q{i + 1}"] for i in range(n)], axis=1)
-        m = np.minimum(q - lo, hi - q)
-        m = m[:, np.isfinite(lo) & np.isfinite(hi)]
-        margin = float(m.min()) if m.size else math.nan
+    margins = [
+        min(agg(f"q{i + 1}", "min") - lo[i], hi[i] - agg(f"q{i + 1}", "max"))
+        for i in range(scenario.robot.n)
+        if np.isfinite(lo[i]) and np.isfinite(hi[i])
+    ]
+    margins = [m for m in margins if np.isfinite(m)]
+    pen = c["penetration"] if kept else np.zeros(0)
     return {
-        "min_obstacle_distance": agg("dmin_obstacle", np.min),
-        "min_self_distance": agg("dmin_self", np.min),
-        "penetration": bool(np.nansum(c["penetration"]) > 0) if len(result) else False,
-        "penetration_steps": int(np.nansum(c["penetration"])) if len(result) else 0,
-        "max_ep_norm": agg("ep_norm", np.max),
-        "final_ep_norm": float(c["ep_norm"][-1]) if len(result) else math.nan,
-        "max_eo_norm": agg("eo_norm", np.max),
-        "final_eo_norm": float(c["eo_norm"][-1]) if len(result) else math.nan,
-        "max_qd_norm": agg("qd_norm", np.max),
-        "joint_limit_margin": margin,
-        "steps": len(result),
+        "min_obstacle_distance": agg("dmin_obstacle", "min"),
+        "min_self_distance": agg("dmin_self", "min"),
+        "penetration": bool(agg("penetration", "max") > 0),
+        "penetration_steps": int(np.nansum(pen)),  # of the kept steps (all, up to 1e5)
+        "max_ep_norm": agg("ep_norm", "max"),
+        "final_ep_norm": last("ep_norm"),
+        "max_eo_norm": agg("eo_norm", "max"),
+        "final_eo_norm": last("eo_norm"),
+        "max_qd_norm": agg("qd_norm", "max"),
+        "joint_limit_margin": min(margins) if margins else math.nan,
+        "steps": int(getattr(result, "steps", kept)),
         "completed": bool(result.completed),
         "stop_reason": result.stop_reason,
     }
