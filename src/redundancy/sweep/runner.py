@@ -26,33 +26,43 @@ CHUNK_SECONDS = 2.0
 
 
 def metrics(result, scenario) -> dict:
-    """One row of metrics of a finished simulation (SI units)."""
+    """One row of metrics of a finished simulation (SI units). Extremes come from the
+    result's ``stats`` (over every step) when it has them, else from its columns."""
     c = result.columns
+    stats = getattr(result, "stats", None) or {}
+    kept = len(result)
 
-    def agg(name, fn):
-        v = c[name][np.isfinite(c[name])] if len(result) else np.array([])
-        return float(fn(v)) if v.size else math.nan
+    def agg(name: str, kind: str) -> float:
+        v = stats.get(kind, {}).get(name)
+        if v is None and name in c and kept:
+            x = c[name][np.isfinite(c[name])]
+            v = (x.min() if kind == "min" else x.max()) if x.size else None
+        return float(v) if v is not None and np.isfinite(v) else math.nan
 
-    n = scenario.robot.n
+    def last(name: str) -> float:
+        return float(c[name][-1]) if kept else math.nan
+
+    # smallest distance to a limit over the run: per joint, min q - lower and upper - max q
     lo, hi = np.asarray(scenario.robot.lower), np.asarray(scenario.robot.upper)
-    margin = math.nan
-    if len(result):
-        q = np.stack([c[f"q{i + 1}"] for i in range(n)], axis=1)
-        m = np.minimum(q - lo, hi - q)
-        m = m[:, np.isfinite(lo) & np.isfinite(hi)]
-        margin = float(m.min()) if m.size else math.nan
+    margins = [
+        min(agg(f"q{i + 1}", "min") - lo[i], hi[i] - agg(f"q{i + 1}", "max"))
+        for i in range(scenario.robot.n)
+        if np.isfinite(lo[i]) and np.isfinite(hi[i])
+    ]
+    margins = [m for m in margins if np.isfinite(m)]
+    pen = c["penetration"] if kept else np.zeros(0)
     return {
-        "min_obstacle_distance": agg("dmin_obstacle", np.min),
-        "min_self_distance": agg("dmin_self", np.min),
-        "penetration": bool(np.nansum(c["penetration"]) > 0) if len(result) else False,
-        "penetration_steps": int(np.nansum(c["penetration"])) if len(result) else 0,
-        "max_ep_norm": agg("ep_norm", np.max),
-        "final_ep_norm": float(c["ep_norm"][-1]) if len(result) else math.nan,
-        "max_eo_norm": agg("eo_norm", np.max),
-        "final_eo_norm": float(c["eo_norm"][-1]) if len(result) else math.nan,
-        "max_qd_norm": agg("qd_norm", np.max),
-        "joint_limit_margin": margin,
-        "steps": len(result),
+        "min_obstacle_distance": agg("dmin_obstacle", "min"),
+        "min_self_distance": agg("dmin_self", "min"),
+        "penetration": bool(agg("penetration", "max") > 0),
+        "penetration_steps": int(np.nansum(pen)),  # of the kept steps (all, up to 1e5)
+        "max_ep_norm": agg("ep_norm", "max"),
+        "final_ep_norm": last("ep_norm"),
+        "max_eo_norm": agg("eo_norm", "max"),
+        "final_eo_norm": last("eo_norm"),
+        "max_qd_norm": agg("qd_norm", "max"),
+        "joint_limit_margin": min(margins) if margins else math.nan,
+        "steps": int(getattr(result, "steps", kept)),
         "completed": bool(result.completed),
         "stop_reason": result.stop_reason,
     }
@@ -109,7 +119,7 @@ def warm(scenario: dict, base_dir: str) -> float:
     t0 = time.perf_counter()
     try:
         run_one(scenario, 0, base_dir)
-    except Exception:  # noqa: BLE001 - the base need not be a valid run; its runs say why
+    except Exception:  # the base need not be a valid run; its runs say why
         return 0.05  # a guess for the chunk size
     return time.perf_counter() - t0
 
@@ -123,7 +133,7 @@ def warm_worker(scenario: dict, base_dir: str) -> float:
         doc = copy.deepcopy(scenario)
         doc["duration"] = doc.get("dt", 0.01)
         build_scenario(doc, base_dir).run()
-    except Exception:  # noqa: BLE001 - a run that fails is reported by its chunk
+    except Exception:  # a run that fails is reported by its chunk
         pass
     return time.perf_counter() - t0
 
@@ -140,7 +150,9 @@ def chunks(runs: list[dict], size: int) -> list[list[dict]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
 
 
-def connect(address: str, source: str = "--scheduler", timeout: float = 3.0):
+def connect(
+    address: str, source: str = "--scheduler", timeout: float = 3.0, worker_timeout: float = 30.0
+):
     """A Client on an existing scheduler (tcp:// or tls://). A malformed address or
     nothing listening is a one-line error after at most ``timeout`` s."""
     import socket
@@ -157,10 +169,18 @@ def connect(address: str, source: str = "--scheduler", timeout: float = 3.0):
         why = exc.strerror or type(exc).__name__
         raise InputError(f"{source} {address}: no scheduler listening ({why})") from None
     try:
-        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+        client = Client(address, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{source} {address}: no Dask scheduler answered ({msg})") from None
+    try:  # a scheduler without workers would leave the sweep waiting forever
+        client.wait_for_workers(1, timeout=worker_timeout)
+    except (TimeoutError, OSError):
+        client.close()
+        raise InputError(
+            f"{source} {address}: the scheduler has no workers (waited {worker_timeout:g} s)"
+        ) from None
+    return client
 
 
 def local_cluster(n_workers: int):
@@ -208,7 +228,7 @@ def execute(
         for fut in as_completed(futures, loop=client.loop):
             try:
                 rows = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a lost worker, a broken pickle...
+            except Exception as exc:  # a lost worker, a broken pickle...
                 lost += sizes[fut.key]
                 reason = reason or f"{type(exc).__name__}: {exc}".splitlines()[0]
                 continue
