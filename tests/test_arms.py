@@ -4,7 +4,8 @@ the same primitives), and tracks a short path without touching itself.
 
 Not in the loop: so100/so101 (5 arm joints and a jaw), the Talos legs (not arms), arms on
 legged robots (anymal-kinova, b1-z1: the same arms as kinova and z1). Chains through a
-prismatic joint are listed in PRISMATIC and skipped while the loader refuses them."""
+prismatic joint (a torso lift) are in PRISMATIC; their kinematics is also checked against
+pinocchio on the same URDF."""
 
 import numpy as np
 import pytest
@@ -26,10 +27,18 @@ def _erd():
 
 # (name, urdf, base_link, tip_link): whole chains with a prismatic torso lift
 PRISMATIC = [
-    ("tiago_with_torso", "robots/tiago_description/robots/tiago.urdf", "base_footprint",
-     "arm_tool_link"),
-    ("pr2_with_torso", "robots/pr2_description/urdf/pr2.urdf", "base_footprint",
-     "r_gripper_tool_frame"),
+    (
+        "tiago_with_torso",
+        "robots/tiago_description/robots/tiago.urdf",
+        "base_footprint",
+        "arm_tool_link",
+    ),
+    (
+        "pr2_with_torso",
+        "robots/pr2_description/urdf/pr2.urdf",
+        "base_footprint",
+        "r_gripper_tool_frame",
+    ),
 ]
 
 
@@ -65,14 +74,17 @@ def _coal_min_distance(robot, q):
 def _track(robot):
     """0.5 s along a 3 cm line (orientation held) with limits and self collision on."""
     T0 = robot.fk(robot.home)
-    path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.0, 0.02, -0.02], T0[:3, :3],
-                          0.5)
-    ctrl = rd.Controller(robot, [
-        rd.PositionTask(path, weight=1e6, gain=10.0),
-        rd.OrientationTask(path, weight=10.0, gain=10.0),
-        rd.JointLimitTask(robot.lower, robot.upper, buffer=0.1, weight=1e3),
-        rd.SelfCollisionTask(margin=0.01, weight=1e4),
-    ], rd.VariableDamping(gain=0.5, maximum=20.0))
+    path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.0, 0.02, -0.02], T0[:3, :3], 0.5)
+    ctrl = rd.Controller(
+        robot,
+        [
+            rd.PositionTask(path, weight=1e6, gain=10.0),
+            rd.OrientationTask(path, weight=10.0, gain=10.0),
+            rd.JointLimitTask(robot.lower, robot.upper, buffer=0.1, weight=1e3),
+            rd.SelfCollisionTask(margin=0.01, weight=1e4),
+        ],
+        rd.VariableDamping(gain=0.5, maximum=20.0),
+    )
     return rd.simulate(ctrl, robot.home, 0.6, 0.01)
 
 
@@ -100,10 +112,36 @@ def test_arm_loads_starts_well_and_tracks(name):
 @pytest.mark.parametrize("name,urdf,base,tip", PRISMATIC, ids=[p[0] for p in PRISMATIC])
 def test_prismatic_chains(name, urdf, base, tip):
     d = _erd()
-    try:
-        robot = rd.Robot.from_urdf(d / urdf, base, tip, name=name)
-    except ModelError as exc:
-        if "prismatic" in str(exc):
-            pytest.skip(f"{name}: prismatic joints are not supported yet ({exc})")
-        raise
+    robot = rd.Robot.from_urdf(d / urdf, base, tip, name=name)
+    assert "prismatic" in robot.joint_types
     _check(robot)
+    _check_against_pinocchio(robot, d / urdf, base, tip)
+
+
+def _check_against_pinocchio(robot, path, base, tip):
+    """FK and Jacobian of the chain equal pinocchio's on the whole URDF (other joints at 0)."""
+    pin = pytest.importorskip("pinocchio")
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    fb, ft = model.getFrameId(base), model.getFrameId(tip)
+    jts = [model.joints[model.getJointId(nm)] for nm in robot.joint_names]
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        q = rng.uniform(np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi))
+        qp = pin.neutral(model)
+        for jt, qi in zip(jts, q, strict=True):
+            if jt.nq == 2:  # a continuous joint: (cos, sin)
+                qp[jt.idx_q : jt.idx_q + 2] = np.cos(qi), np.sin(qi)
+            else:
+                qp[jt.idx_q] = qi
+        pin.framesForwardKinematics(model, data, qp)
+        pin.computeJointJacobians(model, data, qp)
+        oMb = data.oMf[fb]
+        T = (oMb.inverse() * data.oMf[ft]).homogeneous
+        np.testing.assert_allclose(robot.fk(q), T, atol=1e-9)
+        J = pin.getFrameJacobian(model, data, ft, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[
+            :, [model.joints[model.getJointId(nm)].idx_v for nm in robot.joint_names]
+        ]
+        R = oMb.rotation.T
+        np.testing.assert_allclose(robot.jacobian(q)[:3], R @ J[:3], atol=1e-9)
+        np.testing.assert_allclose(robot.jacobian(q)[3:], R @ J[3:], atol=1e-9)

@@ -111,7 +111,8 @@ def test_compiled_step_equals_numpy_on_a_rail_arm(solver):
     limits = None
     if solver == "qp":
         pytest.importorskip("qpsolvers")
-        limits = [rd.JointPositionLimit(), rd.JointVelocityLimit(), rd.ObstacleLimit(influence=0.25)]
+        obstacle = rd.ObstacleLimit(influence=0.25)
+        limits = [rd.JointPositionLimit(), rd.JointVelocityLimit(), obstacle]
     ctrl = rd.Controller(robot, tasks, damp, solver=solver, limits=limits)
     q = robot.home.copy()
     rows = 0

@@ -38,7 +38,7 @@ from .files import KINDS
 if TYPE_CHECKING:
     from ..robot import Robot
 
-SUPPORTED = ("revolute", "continuous", "fixed")
+SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 _PAD = 1e-9  # m added to fitted radii so every vertex stays inside after rounding
 _OVERRIDE_KEYS = {"link", "kind", "p0", "p1", "center", "radius"}
 _ERD = "example-robot-data"
@@ -160,7 +160,7 @@ def _chain(urdf, fname: str, base_link: str, tip_link: str) -> _Chain:
     movable = [j for j in path if j.type != "fixed"]
     if not movable:
         raise ModelError(
-            f"{fname}: no revolute or continuous joint between base_link "
+            f"{fname}: no revolute, continuous or prismatic joint between base_link "
             f"{base_link!r} and tip_link {tip_link!r}"
         )
 
@@ -207,9 +207,9 @@ def _limits(joints: list, fname: str) -> tuple[np.ndarray, ...]:
             raise ModelError(f"{fname}: joint {j.name!r} has an invalid axis {a.tolist()}")
         axes[i] = a / na
         lim = j.limit
-        if j.type == "revolute":
+        if j.type in ("revolute", "prismatic"):  # prismatic limits in m, m/s
             if lim is None:
-                raise ModelError(f"{fname}: revolute joint {j.name!r} has no <limit>")
+                raise ModelError(f"{fname}: {j.type} joint {j.name!r} has no <limit>")
             # The URDF spec defaults missing lower/upper to 0.
             lower[i] = 0.0 if lim.lower is None else float(lim.lower)
             upper[i] = 0.0 if lim.upper is None else float(lim.upper)
@@ -644,10 +644,11 @@ def load_urdf_robot(
         samples, margin, seed: the sampled pair test (:mod:`redundancy.model.pairs`):
             number of configurations, the "never closer than" margin (m), the seed.
 
-    Joints on the chain must be revolute, continuous (no limits) or fixed; a revolute joint
-    needs a ``<limit>``. Collision shapes of the chain links and of links fixed to them
-    become bodies: spheres, cylinders (flat, kind 2) and capsules as they are, boxes and
-    meshes as the smallest enclosing capsule or cylinder (:func:`fit_primitive`). The
+    Joints on the chain must be revolute, continuous (no limits), prismatic (q in m) or
+    fixed; a revolute or prismatic joint needs a ``<limit>``. Collision shapes of the chain
+    links and of links fixed to them become bodies: spheres, cylinders (flat, kind 2) and
+    capsules as they are, boxes and meshes as the smallest enclosing capsule or cylinder
+    (:func:`fit_primitive`). The
     self pairs and the disabled ones (``robot.pair_report``) follow
     :mod:`redundancy.model.pairs`; the home follows :mod:`redundancy.model.home`.
     Every problem is a one-line :class:`~redundancy.exceptions.ModelError`.
@@ -699,6 +700,7 @@ def load_urdf_robot(
         joint_names=tuple(j.name for j in ch.joints),
         description=f"URDF {fname}: {base_link} -> {tip_link}",
         body_links=body_links,
+        joint_types=tuple("prismatic" if j.type == "prismatic" else "revolute" for j in ch.joints),
     )
     pairs, report = pr.sampled_pairs(
         robot, body_links, sr.disabled if sr else (), samples, seed, margin
