@@ -16,6 +16,7 @@ import numpy as np
 
 from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
+from .compiled import warmup as _warmup
 from .compiled.motion import MOT
 from .compiled.motion import move_all as _move_all
 from .compiled.step import (
@@ -249,6 +250,14 @@ class Controller:
         )
         self._tmp = np.zeros(8)
         self._pack(self.path.segments, obst)
+        if _warmup.announce():  # a cold cache: compile now, visibly, not in the first step
+            self._compile_now()
+
+    def _compile_now(self) -> None:
+        """Compile (or load) the step kernel with a throw-away copy of the buffers."""
+        buf, idx = self._buf.copy(), self._idx.copy()
+        _step_kernel(buf, idx, np.ascontiguousarray(self.robot.home, dtype=float), 0.0)
+        _warmup.done()
 
     def _pack(self, segments: np.ndarray, obst: np.ndarray) -> None:
         """Lay every array of the step into one float buffer and one int index (see
