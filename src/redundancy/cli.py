@@ -61,6 +61,13 @@ def _run(args) -> int:
         f"max |e_O| {summary['max_eo_norm_rad'] or 0.0:.4f} rad -> {args.out}"
     )
     _limit_warnings(summary)
+    if summary.get("max_relaxed"):
+        print(
+            f"warning: hard limits relaxed in {summary['relaxed_steps']} steps (from "
+            f"t={summary['first_relaxed_t_s']:.3f} s; largest {summary['max_relaxed']:.3g} m/s "
+            "or rad/s): they could not all hold (log column 'relaxed')",
+            file=sys.stderr,
+        )
     code = 0
     if summary["penetration"]:
         print(
@@ -176,7 +183,9 @@ def main(argv: list[str] | None = None) -> int:
         code = _dispatch(args)
     if code in (0, 1):  # an error line stands alone; otherwise report what numpy noticed
         seen = dict.fromkeys(
-            f"{w.message}" for w in caught if issubclass(w.category, RuntimeWarning)
+            f"{w.message}"
+            for w in caught
+            if not issubclass(w.category, DeprecationWarning | PendingDeprecationWarning)
         )
         for msg in list(seen)[:5]:
             print(f"warning: {_cut(msg)}", file=sys.stderr)

@@ -189,6 +189,21 @@ def write_trace(result, path) -> Path:
     return atomic_write(path, buf.getvalue())
 
 
+def solver_summary(result, scenario) -> dict:
+    """The solver mode and, for the QP mode, how often and how much the hard limits were
+    relaxed (m/s for a collision damper, rad/s for a joint), over every step taken."""
+    ctrl = scenario.controller
+    out: dict = {"solver": ctrl.solver}
+    if ctrl.solver == "qp":
+        relaxed = result.columns.get("relaxed", np.zeros(0))
+        out["max_relaxed"] = float(result.stats.get("max", {}).get("relaxed", 0.0) or 0.0)
+        out["relaxed_steps"] = int(np.count_nonzero(relaxed > 0))
+        k = np.flatnonzero(relaxed > 0)
+        out["first_relaxed_t_s"] = float(result.columns["t"][k[0]]) if k.size else None
+        out["limits"] = [type(lim).__name__ for lim in ctrl.limits]
+    return out
+
+
 def write_run(
     result,
     scenario,
@@ -211,6 +226,7 @@ def write_run(
     summary = run_summary(result, scenario)
     summary["title"] = scenario.title
     summary["units_of_weights"] = scenario.units
+    summary.update(solver_summary(result, scenario))
     signals.checkpoint()
     write_summary(summary, out / "summary.json")
     signals.checkpoint()
