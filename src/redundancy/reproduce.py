@@ -25,7 +25,7 @@ import numpy as np
 from .compiled import layout as L
 from .outputs.log import run_summary, write_log
 from .outputs.plots import plot_series
-from .scenario import load_scenario
+from .scenario import build_scenario, load_scenario
 
 FACTOR = 3.0
 """A magnitude holds when ours / book lies in [1 / FACTOR, FACTOR]: the stand-in's link
@@ -45,6 +45,30 @@ def _toml(name: str) -> dict:
     return tomllib.loads((scenario_dir() / f"{name}.toml").read_text())
 
 
+QP_SUFFIX = "+qp"
+#: The hard limits added to a shipped run for the side-by-side figures (ours, not the book's):
+#: the book's objective unchanged, under joint position and speed limits and collision
+#: dampers (d_s = 10 mm, d_i = 100 mm, xi = 500 mm/s, in these files' mm units); for Fig 3.15
+#: the hard joint limit is the JLA task's q4 >= 80 deg and there is no JLA task.
+QP_TABLES = {
+    "default": {
+        "solver": {"mode": "qp"},
+        "limits": {
+            "joint_position": {},
+            "joint_velocity": {},
+            "obstacles": {"safety": 10.0, "influence": 100.0, "speed": 500.0},
+        },
+    },
+    "fig3_15_nojla": {
+        "solver": {"mode": "qp"},
+        "limits": {
+            "joint_position": {"lower_deg": [-170, -170, -170, 80, -170, -170, -170]},
+            "joint_velocity": {},
+        },
+    },
+}
+
+
 class _Runs:
     """Runs each scenario once and keeps the result."""
 
@@ -54,7 +78,14 @@ class _Runs:
 
     def __call__(self, name: str):
         if name not in self.cache:
-            sc = load_scenario(scenario_dir() / f"{name}.toml")
+            if name.endswith(QP_SUFFIX):  # a shipped run, with hard limits added
+                base = name[: -len(QP_SUFFIX)]
+                raw = _toml(base)
+                raw["name"] = name
+                raw.update(QP_TABLES.get(base, QP_TABLES["default"]))
+                sc = build_scenario(raw, scenario_dir(), f"{name}.toml")
+            else:
+                sc = load_scenario(scenario_dir() / f"{name}.toml")
             self.cache[name] = (sc, sc.run(progress=self.progress))
         return self.cache[name]
 
@@ -528,6 +559,63 @@ def fig_panda(runs, out: Path):
     return files, rows
 
 
+def fig_hard_limits(runs, out: Path):
+    """Ours: Fig 3.17's three weights and Fig 3.15's joint limit, WDLS beside the QP mode."""
+    W = ["fig3_17_w1e-2", "fig3_17_w1e-4", "fig3_17_w1e-5"]
+    labels = ["W_c = 1e-2", "W_c = 1e-4", "W_c = 1e-5"]
+    soft = [runs(n)[1].columns for n in W]
+    hard = [runs(n + QP_SUFFIX)[1].columns for n in W]
+    sc = runs(W[0])[0]
+    r_obj = sc.controller.obstacle_task.obstacles[0].row[7]
+    t = soft[0]["t"]
+    lab2 = [f"{lb} WDLS" for lb in labels] + [f"{lb} QP" for lb in labels]
+    files = [
+        plot_series(t, [(c["dmin_obstacle"] + r_obj) * 1e3 for c in soft + hard],
+                    "critical distance (mm)",
+                    "Fig. 3.17 with and without hard limits: critical distance",
+                    out / "fig3_17_qp_a.png", labels=lab2,
+                    hlines=[(r_obj * 1e3, "object boundary"), (r_obj * 1e3 + 10, "d_s")]),
+        plot_series(t, [c["qd_norm"] for c in soft + hard], "‖q_dot‖ (rad/s)",
+                    "Fig. 3.17 with and without hard limits: ‖q_dot‖",
+                    out / "fig3_17_qp_b.png", labels=lab2),
+        plot_series(t, [c["ep_norm"] * 1e3 for c in soft + hard], "‖e_P‖ (mm)",
+                    "Fig. 3.17 with and without hard limits: position error",
+                    out / "fig3_17_qp_c.png", labels=lab2),
+    ]
+    n0, n1 = "fig3_15_nojla", "fig3_15_nojla" + QP_SUFFIX
+    a, b = runs(n0)[1].columns, runs(n1)[1].columns
+    files.append(
+        plot_series(a["t"], [np.degrees(a["q4"]), np.degrees(b["q4"])], "q4 (deg)",
+                    "Fig. 3.15 with a hard joint limit q4 >= 80 deg (QP, no JLA task)",
+                    out / "fig3_15_qp.png", labels=["WDLS, no JLA", "QP, hard limit"],
+                    hlines=[(80.0, "q4_min")])
+    )
+    Wq = [n + QP_SUFFIX for n in W]
+    rows = [
+        _row("3.17 (ours)", "with hard limits no weight lets the object reach the arm",
+             "- (our design; the book's W_c = 1e-5 collides)",
+             [order(Q(q, "dmin_obstacle", red="min"), ">=", 0.009, f"min distance ({lb}, QP)"
+                    " >= d_s - 1 mm", **MM) for q, lb in zip(Wq, labels, strict=True)],
+             units="mm"),
+        _row("3.17 (ours)", "the hard limits avoid at no larger a joint-speed peak than the "
+             "soft scheme needs to avoid (W_c = 1e-2, within 1 %)", "-",
+             [order(Q(q, "qd_norm"), "<=", Q(W[0], "qd_norm", scale=1.01),
+                    f"max ‖q_dot‖ {lb} QP <= 1.01 × 1e-2 WDLS", "rad/s")
+              for q, lb in zip(Wq, labels, strict=True)],
+             why="The damper lets the object come to d_s and then moves the arm with it, "
+                 "where the soft task pushes from the SOI boundary on.",
+             units="rad/s"),
+        _row("3.15 (ours)", "a hard joint limit holds q4 without a JLA task",
+             "q4 >= 80 deg (the book's JLA task)",
+             [order(Q(n1, "q4", red="min", scale=DEG), ">=", 80.0 - 1e-6, "min q4 (QP)",
+                    "deg"),
+              order(Q(n1, "ep_norm", red="final"), "<=", Q(n1, "ep_norm", scale=0.25),
+                    "final ‖e_P‖ <= 0.25 × its max", **MM)],
+             units="deg, mm"),
+    ]
+    return files, rows
+
+
 FIGURES = {
     "3.12": fig_3_12,
     "3.13": fig_3_13,
@@ -536,6 +624,7 @@ FIGURES = {
     "3.17": fig_3_17,
     "avoidance": fig_avoidance,
     "panda": fig_panda,
+    "hard-limits": fig_hard_limits,
 }
 
 

@@ -4,6 +4,7 @@
     mode = "qp"                   # "wdls" (the book, default) or "qp" (hard limits)
 
     [limits.joint_position]       # each table optional; none at all: the defaults
+    lower = [...]                 # rad (or lower_deg); default the robot's; same for upper
     margin = 0.0                  # rad (or margin_deg)
     form = "step"                 # or "damper"
     gain = 0.95                   # step: fraction per step; damper: rad/s at the zone edge
@@ -67,7 +68,10 @@ def read_solver(top: Table, n: int, scale: float) -> tuple[str, list | None]:
 def _limit(key: str, t: Table, n: int, scale: float):
     """One limit object from its table ``limits.<key>``."""
     if key == "joint_position":
+        has = {k: t.has(k) or t.has(k + "_deg") for k in ("lower", "upper")}
         return JointPositionLimit(
+            lower=t.angles("lower", (n,)) if has["lower"] else None,
+            upper=t.angles("upper", (n,)) if has["upper"] else None,
             margin=t.angles("margin", None, 0.0),
             form=t.string("form", ("step", "damper"), "step"),
             gain=t.number("gain", 0.95, positive=True),
