@@ -16,7 +16,10 @@ import pytest
 from redundancy import reproduce as R
 
 # rows per figure; a new row must be added here (and so gets its test)
-ROWS = {"3.12": 4, "3.13": 4, "3.14": 3, "3.15": 3, "3.17": 4, "avoidance": 2, "panda": 4}
+ROWS = {
+    "3.12": 4, "3.13": 4, "3.14": 3, "3.15": 3, "3.17": 4, "avoidance": 2, "panda": 4,
+    "hard-limits": 3,
+}  # fmt: skip
 FACTOR = 3.0  # the factor docs/rediestro.md states
 
 
