@@ -226,6 +226,7 @@ class _Recorder:
         self.last = -1  # the step stored in the last kept sample
         self.taken = 0  # steps recorded
         self.written = 0  # steps handed to the sink
+        self.didx = np.concatenate([np.arange(a, a + c) for a, c in _DIAG_SLICES])
         self.lo = np.full(len(self.names), np.nan)
         self.hi = np.full(len(self.names), np.nan)
 
@@ -236,11 +237,7 @@ class _Recorder:
         row[0] = t
         row[1 : 1 + n] = q
         row[1 + n : 1 + 2 * n] = qd
-        d = controller.diag
-        j = 1 + 2 * n
-        for start, count in _DIAG_SLICES:
-            row[j : j + count] = d[start : start + count]
-            j += count
+        row[1 + 2 * n :] = controller.diag[self.didx]
         tags, crit_rows = [], []
         for con in controller.active():
             if con.kind == "joint":
@@ -363,6 +360,7 @@ def simulate(
     """
     q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
     bounds = rate_bounds(controller.robot.velocity)
+    screen = np.maximum(1.0 / bounds, h / STEP_BOUND)
     growth = _Growth(h)
     rec = _Recorder(controller, steps, max_samples, log)
     bar = None
@@ -384,7 +382,7 @@ def simulate(
                 stop = str(exc)
                 break
             rec.record(k, t, q, qd, controller)
-            stop = _stop_reason(qd, bounds, t, d, max_err, growth, k)
+            stop = _stop_reason(qd, screen, bounds, t, d, max_err, growth, k)
             if stop:
                 break
             q += h * qd
@@ -416,15 +414,17 @@ def _progress_bar(controller: Controller, q, steps: int):
     return tqdm(total=steps, unit="step", delay=1.0, leave=False)
 
 
-def _stop_reason(qd, bounds, t: float, d, max_err, growth: _Growth, k: int) -> str:
-    """Why the run stops after step k (its row is logged), or ''."""
+def _stop_reason(qd, screen, bounds, t: float, d, max_err, growth: _Growth, k: int) -> str:
+    """Why the run stops after step k (its row is logged), or ''. ``screen`` (n,) is per
+    joint max(1 / bound, dt / STEP_BOUND): max |q_dot| * screen <= 1 means no divergence."""
     if max_err is not None and d[L.D_EPN] > max_err:
         return (
             f"target out of reach at t={t:.3f} s: position error {d[L.D_EPN]:.3f} m > {max_err} m"
         )
-    why = divergence(qd, bounds, t, growth.dt)
-    if why:
-        return why
+    if not np.max(np.abs(qd) * screen) <= 1.0:  # (NaN fails it too)
+        return divergence(qd, bounds, t, growth.dt)
+    if k % growth.every:
+        return ""
     i = growth.check(k, np.array([d[L.D_EPN], d[L.D_EON]]))
     if i >= 0:
         what = ("position error |e_P|", "orientation error |e_O|")[i]

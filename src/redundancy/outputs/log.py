@@ -35,7 +35,7 @@ STOPPED = "# stopped:"
 def _row_text(block: np.ndarray, active) -> str:
     buf = io.StringIO()
     for row, tag in zip(block.tolist(), active, strict=True):
-        buf.write(",".join([f"{v:.17g}" for v in row]))
+        buf.write(",".join(map(repr, row)))  # shortest text that reads back exactly
         buf.write(f",{tag}\n")
     return buf.getvalue()
 
