@@ -80,18 +80,25 @@ def test_run_verify_cli_and_a_tampered_log(tmp_path, capsys):
     assert not json.loads((out / "verify.json").read_text())["ok"]
 
 
-def test_verify_reports_a_penetration_and_distances_against_coal(tmp_path):
-    """soca_off does not avoid its obstacle; the logged distances are coal's, and a
-    penetration (if the run has one) is reported by both."""
-    sc = rd.load_scenario(scenario_dir() / "soca_off.toml")
-    out = prepare_dir(tmp_path / "soca_off")
+@pytest.mark.parametrize(("name", "cylinder"), [("soca_off", True), ("panda_moca_w10", False)])
+def test_verify_reports_penetrations(tmp_path, name, cylinder):
+    """Both runs drive the arm into an unavoided ball. REDIESTRO's bodies are flat
+    cylinders, where coal's overlap depth is not a reference (compared by sign, and said
+    so); the Panda's are spheres and capsules, whose depths are compared too."""
+    sc = rd.load_scenario(scenario_dir() / f"{name}.toml")
+    out = prepare_dir(tmp_path / name)
     res = run_logged(sc, out)
     atomic_write(out / "scene.json", json.dumps(scene(sc)))
     write_trace(res, out / "trace.npz")
     r = verify(out)
-    logged_pen = bool(np.nanmin(res.columns["dmin_obstacle"]) < 0)
-    assert r["penetration"] == logged_pen
-    assert r["ok"]
+    d = r["distances"]["obstacle"]
+    assert np.nanmin(res.columns["dmin_obstacle"]) < -0.05  # a deep overlap
+    assert r["ok"] and r["penetration"] and d["penetrating_steps"] > 0
+    assert d["sign_disagreements"] == 0 and d["first_penetration_t"] is not None
+    if cylinder:
+        assert d["coal_depth_not_compared"] > 0 and any("EPA" in n for n in r["notes"])
+    else:
+        assert d["coal_depth_not_compared"] == 0 and d["max_depth_diff_m"] <= 1e-6
 
 
 def test_verify_without_engines_is_one_line(monkeypatch, tmp_path, capsys):

@@ -12,10 +12,10 @@ coal shapes, and at every logged step compares (docs/verify.md):
 * integration: q_{k+1} - q_k = dt q_dot_k (explicit Euler);
 * and reports penetrations, joint-limit passes and joint speeds above ``robot.velocity``.
 
-Where coal is known to be wrong it is not used as a reference: the depth of an overlap
-(coal's EPA; its sphere-cylinder depth is wrong, tests/test_distance.py), so a penetration is
-checked for its sign only. pinocchio and coal are an optional extra: ``pip install
-"redundancy[verify]"``.
+Where coal is known to be wrong it is not used as a reference: the depth of an overlap with
+a flat cylinder (coal's EPA; its sphere-cylinder depth is wrong, tests/test_distance.py) is
+checked for its sign only; overlaps of spheres and capsules are compared in depth too.
+pinocchio and coal are an optional extra: ``pip install "redundancy[verify]"``.
 """
 
 from __future__ import annotations
@@ -119,6 +119,7 @@ class _Shapes:
         self.req.gjk_tolerance = 1e-12
         self.req.gjk_max_iterations = 1000
         self.res = coal.DistanceResult()
+        self.loose = coal.DistanceRequest()  # EPA's defaults for overlaps (as test_distance)
         self.cache: dict = {}
 
     def geom(self, row):
@@ -143,7 +144,12 @@ class _Shapes:
         gb, tb, cb = b
         self.res.clear()
         self.coal.distance(ga, ta, gb, tb, self.req, self.res)
-        return float(self.res.min_distance), ca or cb
+        d = float(self.res.min_distance)
+        if d <= TOL_DISTANCE:
+            self.res.clear()
+            self.coal.distance(ga, ta, gb, tb, self.loose, self.res)
+            d = float(self.res.min_distance)
+        return d, ca or cb
 
 
 def _world_bodies(bodies: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -194,6 +200,7 @@ class _DistanceCheck:
     def __init__(self) -> None:
         self.exact = self.bounded = self.penetrating = 0
         self.max_diff = 0.0
+        self.max_depth_diff = 0.0
         self.worst_t = None
         self.bound_violations = 0
         self.sign_disagreements = 0
@@ -214,6 +221,8 @@ class _DistanceCheck:
                 self.sign_disagreements += 1
             if cyl:
                 self.coal_unreliable += 1  # EPA depth: compared by sign only
+            elif ref < exact_below:
+                self.max_depth_diff = max(self.max_depth_diff, abs(logged - ref))
             return
         if ref < exact_below:
             self.exact += 1
@@ -231,6 +240,7 @@ class _DistanceCheck:
             "bounded_steps": self.bounded,
             "penetrating_steps": self.penetrating,
             "max_abs_diff_m": self.max_diff,
+            "max_depth_diff_m": self.max_depth_diff,
             "worst_t": self.worst_t,
             "bound_violations": self.bound_violations,
             "sign_disagreements": self.sign_disagreements,
@@ -243,6 +253,7 @@ class _DistanceCheck:
     def ok(self) -> bool:
         return (
             self.max_diff <= TOL_DISTANCE_CYLINDER
+            and self.max_depth_diff <= TOL_DISTANCE
             and self.bound_violations == 0
             and self.sign_disagreements == 0
         )
