@@ -133,6 +133,12 @@ def _case(name, base):
     elif name.startswith("SIGINT x2"):
         proc, out = start(tmp, scen, chunk=5)
         _signals(proc, out, [signal.SIGINT, signal.SIGINT], rng, 3000)
+    elif name == "SIGINT x2 writing":  # the second one while the outputs are written
+        proc, out = start(tmp, scen)
+        _signals(proc, out, [signal.SIGINT], rng, 5000)
+        wait_for(out / "summary.json", proc, size=1)
+        time.sleep(rng.uniform(0.0, 0.2))
+        proc.send_signal(signal.SIGINT)
     elif name == "start-up":
         proc, out = start(tmp, scen, mode="slow-start")
         wait_for(Path(str(out) + ".ready"), proc, size=0)
@@ -145,8 +151,8 @@ def _case(name, base):
     return code, err, out
 
 
-CASES = ["SIGINT", "SIGTERM", "SIGHUP", "SIGINT x2 a", "SIGINT x2 b", "start-up",
-         "RLIMIT_FSIZE", "RLIMIT_AS"]
+CASES = ["SIGINT", "SIGTERM", "SIGHUP", "SIGINT x2 a", "SIGINT x2 b", "SIGINT x2 writing",
+         "start-up", "RLIMIT_FSIZE", "RLIMIT_AS"]
 
 
 @pytest.fixture(scope="module")
@@ -172,7 +178,7 @@ def test_a_signal_stops_the_run_and_keeps_a_marked_log(faults, sig):
     assert summary["steps"] == len(log["t"]) and summary["completed"] is False
 
 
-@pytest.mark.parametrize("case", ["SIGINT x2 a", "SIGINT x2 b"])
+@pytest.mark.parametrize("case", ["SIGINT x2 a", "SIGINT x2 b", "SIGINT x2 writing"])
 def test_a_second_ctrl_c_never_cuts_a_file(faults, case):
     import json
 
@@ -181,6 +187,11 @@ def test_a_second_ctrl_c_never_cuts_a_file(faults, case):
     check_stopped_log(out)
     if (out / "summary.json").exists():  # written whole or not at all
         json.loads((out / "summary.json").read_text())
+    if (out / "scene.json").exists():
+        json.loads((out / "scene.json").read_text())
+    for png in out.glob("*.png"):  # each plot whole: PNG signature ... IEND chunk
+        data = png.read_bytes()
+        assert data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82"), png
 
 
 def test_interrupt_during_start_up_is_one_line_and_143(faults):
@@ -223,7 +234,15 @@ def test_keyboard_interrupt_in_process_start_up(monkeypatch, tmp_path, capsys):
 # ---------------------------------------------------------------- in process
 
 
-def test_euler_step_on_a_logged_run(tmp_path):
+@pytest.fixture
+def no_plots(monkeypatch):
+    """The CLI without its matplotlib figures (seconds per run; tested elsewhere)."""
+    import redundancy.outputs.plots as plots
+
+    monkeypatch.setattr(plots, "plot_run", lambda *a, **k: [])
+
+
+def test_euler_step_on_a_logged_run(tmp_path, no_plots):
     """q_{k+1} - q_k = dt q_dot_k on the logged rows (17 digits: exact round trip)."""
     out = tmp_path / "run"
     assert main(["run", str(scenario_dir() / "sca_on.toml"), "--out", str(out),
@@ -313,7 +332,7 @@ def test_growth_test_fires_on_exponential_growth_only():
     assert max(lag) == -1 and max(lin) == -1  # a lag or a target running away: bounded rate
 
 
-def test_diverging_cli_run_exits_1_and_keeps_its_log(tmp_path, capsys):
+def test_diverging_cli_run_exits_1_and_keeps_its_log(tmp_path, capsys, no_plots):
     text = (scenario_dir() / "fig3_13abc.toml").read_text()
     assert "gain = 10.0" in text
     f = tmp_path / "s.toml"
@@ -330,7 +349,7 @@ def test_diverging_cli_run_exits_1_and_keeps_its_log(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("name", ["fig3_13abc", "fig3_15_jla", "soca_on"])
-def test_joint_limit_passes_are_reported(tmp_path, capsys, name):
+def test_joint_limit_passes_are_reported(tmp_path, capsys, name, no_plots):
     import json
 
     out = tmp_path / name
