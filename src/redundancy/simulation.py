@@ -223,7 +223,6 @@ class _Recorder:
         self.crit = np.full((cap, cmax, 7), np.nan)
         self.active: list[str] = []
         self.kept = 0  # samples in data[:kept]
-        self.last = -1  # the step stored in the last kept sample
         self.taken = 0  # steps recorded
         self.written = 0  # steps handed to the sink
         self.didx = np.concatenate([np.arange(a, a + c) for a, c in _DIAG_SLICES])
@@ -250,7 +249,6 @@ class _Recorder:
         # step: so the run's last step is always kept (see result())
         self._keep(self.kept, row, tag, crit_rows, controller)
         self.chunk_active.append(tag)
-        self.last = k
         self.kept += 1 if k % self.stride == 0 else 0
         self.taken = k + 1  # committed
         if self.taken - self.written == LOG_CHUNK:
@@ -286,8 +284,11 @@ class _Recorder:
         self.chunk_active = []
 
     def result(self, stop: str, write_error) -> SimResult:
-        # the last sample slot holds the last step when it is not a kept one
-        k = self.kept + (1 if self.taken and self.last % self.stride else 0)
+        # from the committed count only (a signal may land inside record()): the kept steps
+        # 0, stride, ... below taken, and the last step in the next slot when not kept
+        last = self.taken - 1
+        k = 0 if self.taken == 0 else last // self.stride + 1 + (1 if last % self.stride else 0)
+        self.active = (self.active + [""] * k)[:k]
         names = self.names
         cols = {name: self.data[:k, i].copy() for i, name in enumerate(names)}
         i = names.index("pdx")
