@@ -150,7 +150,7 @@ def _dispatch(args) -> int:
         return args.func(args)
     except KeyboardInterrupt as exc:  # signals.Interrupted, or Ctrl-C before the handler
         name = getattr(exc, "name", "SIGINT")
-        _err(f"interrupted: {name}; files written so far are complete or marked")
+        _err(f"interrupted: {name}")
         return getattr(exc, "exit_code", 130)
     except RedundancyError as exc:
         _err(str(exc))
