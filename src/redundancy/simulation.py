@@ -227,9 +227,9 @@ class _Recorder:
         self.crit = np.full((cap, cmax, 7), np.nan)
         self.active: list[str] = []
         self.kept = 0  # samples in data[:kept]
-        self.last = -1  # the step stored in the last kept sample
         self.taken = 0  # steps recorded
         self.written = 0  # steps handed to the sink
+        self.didx = np.concatenate([np.arange(a, a + c) for a, c in _DIAG_SLICES])
         self.lo = np.full(len(self.names), np.nan)
         self.hi = np.full(len(self.names), np.nan)
 
@@ -240,11 +240,7 @@ class _Recorder:
         row[0] = t
         row[1 : 1 + n] = q
         row[1 + n : 1 + 2 * n] = qd
-        d = controller.diag
-        j = 1 + 2 * n
-        for start, count in _DIAG_SLICES:
-            row[j : j + count] = d[start : start + count]
-            j += count
+        row[1 + 2 * n :] = controller.diag[self.didx]
         tags, crit_rows = [], []
         for con in controller.active():
             if con.kind == "joint":
@@ -257,7 +253,6 @@ class _Recorder:
         # step: so the run's last step is always kept (see result())
         self._keep(self.kept, row, tag, crit_rows, controller)
         self.chunk_active.append(tag)
-        self.last = k
         self.kept += 1 if k % self.stride == 0 else 0
         self.taken = k + 1  # committed
         if self.taken - self.written == LOG_CHUNK:
@@ -348,8 +343,11 @@ class _Recorder:
         self.chunk_active = []
 
     def result(self, stop: str, write_error) -> SimResult:
-        # the last sample slot holds the last step when it is not a kept one
-        k = self.kept + (1 if self.taken and self.last % self.stride else 0)
+        # from the committed count only (a signal may land inside record()): the kept steps
+        # 0, stride, ... below taken, and the last step in the next slot when not kept
+        last = self.taken - 1
+        k = 0 if self.taken == 0 else last // self.stride + 1 + (1 if last % self.stride else 0)
+        self.active = (self.active + [""] * k)[:k]
         names = self.names
         cols = {name: self.data[:k, i].copy() for i, name in enumerate(names)}
         i = names.index("pdx")
@@ -428,6 +426,7 @@ def simulate(
     controller.dt = h  # the hard limits look one control period ahead
     controller.diagnostics = True  # the log has cond and dmin_self in every row
     bounds = rate_bounds(controller.robot.velocity)
+    screen = np.maximum(1.0 / bounds, h / STEP_BOUND)
     growth = _Growth(h)
     rec = _Recorder(controller, steps, max_samples, log)
     bar = None
@@ -452,7 +451,7 @@ def simulate(
                 stop = str(exc)
                 break
             rec.record(k, t, q, qd, controller)
-            stop = _stop_reason(qd, bounds, t, d, max_err, growth, k)
+            stop = _stop_reason(qd, screen, bounds, t, d, max_err, growth, k)
             if stop:
                 break
             q += h * qd
@@ -540,15 +539,17 @@ def _progress_bar(controller: Controller, q, steps: int):
     return tqdm(total=steps, unit="step", delay=1.0, leave=False)
 
 
-def _stop_reason(qd, bounds, t: float, d, max_err, growth: _Growth, k: int) -> str:
-    """Why the run stops after step k (its row is logged), or ''."""
+def _stop_reason(qd, screen, bounds, t: float, d, max_err, growth: _Growth, k: int) -> str:
+    """Why the run stops after step k (its row is logged), or ''. ``screen`` (n,) is per
+    joint max(1 / bound, dt / STEP_BOUND): max |q_dot| * screen <= 1 means no divergence."""
     if max_err is not None and d[L.D_EPN] > max_err:
         return (
             f"target out of reach at t={t:.3f} s: position error {d[L.D_EPN]:.3f} m > {max_err} m"
         )
-    why = divergence(qd, bounds, t, growth.dt)
-    if why:
-        return why
+    if not np.max(np.abs(qd) * screen) <= 1.0:  # (NaN fails it too)
+        return divergence(qd, bounds, t, growth.dt)
+    if k % growth.every:
+        return ""
     i = growth.check(k, np.array([d[L.D_EPN], d[L.D_EON]]))
     if i >= 0:
         what = ("position error |e_P|", "orientation error |e_O|")[i]
