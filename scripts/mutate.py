@@ -52,7 +52,7 @@ MUTANTS = [
            "JLA weight schedule without the division by the buffer width"),
     Mutant("damping_reversed", "damping.py",
            "        self.value = v",
-           "        self.value = v[::-1]", (M, "tests/test_controller.py"),
+           "        self.value = v[::-1] if v.ndim else v", (M,),
            "per-joint fixed damping in reverse order (both twins see it)"),
     Mutant("damping_no_floor", "compiled/step.py",
            "            wv_scalar = prm[L.P_DMIN]",
@@ -132,17 +132,22 @@ def _apply(m: Mutant) -> tuple[Path, str]:
     return path, text
 
 
-def run_one(m: Mutant, timeout: float) -> tuple[str, float]:
+def run_one(m: Mutant, timeout: float) -> tuple[str, float, str]:
     path, original = _apply(m)
     t0 = time.perf_counter()
     try:
         clear_numba_cache()
         env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *m.tests]
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "-p", "no:cacheprovider",
+               *m.tests]  # fmt: skip
+        by = ""
         try:
             r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
                                timeout=timeout)  # fmt: skip
             status = "survived" if r.returncode == 0 else "killed"
+            failed = [ln.split()[1] for ln in r.stdout.splitlines()
+                      if ln.startswith(("FAILED ", "ERROR "))]  # fmt: skip
+            by = failed[0].split("::", 1)[-1] if failed else ""
             if r.returncode not in (0, 1):
                 status += f" (pytest exit {r.returncode})"
         except subprocess.TimeoutExpired:
@@ -150,7 +155,7 @@ def run_one(m: Mutant, timeout: float) -> tuple[str, float]:
     finally:
         path.write_text(original)
         clear_numba_cache()
-    return status, time.perf_counter() - t0
+    return status, time.perf_counter() - t0, by
 
 
 def main(argv=None) -> int:
@@ -177,9 +182,10 @@ def main(argv=None) -> int:
     results = []
     try:
         for m in chosen:
-            status, secs = run_one(m, args.timeout)
+            status, secs, by = run_one(m, args.timeout)
             results.append((m, status, secs))
-            print(f"{m.name:26s} {status:10s} {secs:6.0f} s  {m.why}", flush=True)
+            print(f"{m.name:26s} {status:10s} {secs:5.0f} s  by {by or '-'}  ({m.why})",
+                  flush=True)  # fmt: skip
     except KeyboardInterrupt:
         print("interrupted: files restored", file=sys.stderr)
         return 130
