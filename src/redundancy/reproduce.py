@@ -335,12 +335,13 @@ def fig_3_14(runs, out: Path):
     rows = [
         _row("3.14", "time-varying W_v performs better than fixed W_v (I and 20 I)",
              "better tracking with the time-varying W_v", better,
-             why="No W_v wins all eight: W_v = 20 I keeps the position within 0.7 mm by "
-                 "letting the orientation lag, W_v = I keeps the orientation by a large "
-                 "position excursion near the singular region. Our gain c = 0.02 (the "
-                 "book gives only the proportionality) is the best of c = 0.02..2 and "
-                 "L = 0.1..1 m: it loses only the maximum position error, because its "
-                 "small damping lets the arm cross that region fast (docs/rediestro.md).",
+             why="No W_v wins all eight: W_v = 20 I holds the position within 0.7 mm by "
+                 "letting the orientation lag (0.7 rad). The variable W_v keeps the "
+                 "orientation small throughout and both errors small at the end, but its "
+                 "small damping (0.05-0.35) lets the arm cross the singular region fast, "
+                 "with a 16.5 mm position excursion. Its gain c = 0.02 (the book gives only "
+                 "W_v ∝ 1/σ_min) is the best of c = 0.02..2 and L = 0.1..1 m "
+                 "(docs/rediestro.md).",
              units="mm, rad"),
         _row("3.14", "time-varying W_v: small far from singularity, grows near one",
              "W_v ∝ 1 / σ_min",

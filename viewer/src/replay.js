@@ -325,8 +325,31 @@ for (let j = 0; j < nObs; j++) {
 // Paths as tubes (WebGL lines are one pixel wide whatever the scene's size): one instanced
 // unit cylinder per segment. The desired path is wide and translucent, the actual one thin
 // and opaque, so both stay visible where they coincide (millimetre errors on a metre arm).
-function pathTubes(points, radius, material) {
-  const n = Math.max(points.length - 1, 0);
+function pathTubes(points, radius, material, minLen = 0) {
+  // With minLen > 0, consecutive points closer than minLen are merged into one segment, so
+  // that a translucent tube does not pile up dozens of overlapping segments (which would
+  // make it opaque); with minLen = 0, instance k is the segment from sample k to k + 1.
+  const segs = [];
+  let last = null;
+  for (let i = 0; i < points.length; i++) {
+    const p = points[i];
+    if (!validPoint(p)) {
+      if (minLen === 0 && i > 0) segs.push(null);
+      last = minLen === 0 ? null : last;
+      continue;
+    }
+    if (last === null) {
+      if (minLen === 0 && i > 0) segs.push(null);
+      last = p;
+      continue;
+    }
+    const d = Math.hypot(p[0] - last[0], p[1] - last[1], p[2] - last[2]);
+    if (minLen === 0 || d >= minLen || i === points.length - 1) {
+      segs.push([last, p]);
+      last = p;
+    }
+  }
+  const n = segs.length;
   const mesh = new THREE.InstancedMesh(UNIT_CYLINDER, material, Math.max(n, 1));
   const m = new THREE.Matrix4();
   const q = new THREE.Quaternion();
@@ -335,17 +358,13 @@ function pathTubes(points, radius, material) {
   const mid = new THREE.Vector3();
   const sc = new THREE.Vector3();
   for (let i = 0; i < n; i++) {
-    const p = points[i];
-    const r = points[i + 1];
-    if (!validPoint(p) || !validPoint(r)) {
-      m.makeScale(0, 0, 0);
-    } else {
-      a.set(p[0], p[1], p[2]);
-      b.set(r[0], r[1], r[2]);
+    const sg = segs[i];
+    m.makeScale(0, 0, 0);
+    if (sg !== null) {
+      a.set(sg[0][0], sg[0][1], sg[0][2]);
+      b.set(sg[1][0], sg[1][1], sg[1][2]);
       const len = a.distanceTo(b);
-      if (len < 1e-12) {
-        m.makeScale(0, 0, 0);
-      } else {
+      if (len >= 1e-12) {
         q.setFromUnitVectors(Y_AXIS, b.clone().sub(a).multiplyScalar(1 / len));
         m.compose(mid.addVectors(a, b).multiplyScalar(0.5), q, sc.set(radius, len, radius));
       }
@@ -359,15 +378,16 @@ function pathTubes(points, radius, material) {
 
 const desiredPath = pathTubes(
   D.ee_desired,
-  bounds.size * 0.0045,
+  bounds.size * 0.007,
   new THREE.MeshBasicMaterial({ color: COLORS.desired, transparent: true, opacity: 0.35,
     depthWrite: false }),
+  bounds.size * 0.02,
 );
 desiredPath.renderOrder = 5;
 scene.add(desiredPath);
 const actualPath = pathTubes(
   D.ee_actual,
-  bounds.size * 0.0016,
+  bounds.size * 0.0025,
   new THREE.MeshBasicMaterial({ color: COLORS.actual }),
 );
 scene.add(actualPath);
