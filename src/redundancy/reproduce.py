@@ -564,11 +564,14 @@ def _markdown(rows) -> str:
         "| figure | claim | book | ours (checks) | verdict | why |",
         "|---|---|---|---|---|---|",
     ]
+    def cell(text: str) -> str:  # a "|" inside a cell would end it
+        return text.replace("|", "\\|")
+
     for r in rows:
-        shown = "<br>".join(c["shown"] for c in r["checks"])
+        shown = "<br>".join(cell(c["shown"]) for c in r["checks"])
         v = r["verdict"] if r["verdict"] == "holds" else f"**{r['verdict']}**"
-        out.append(f"| {r['figure']} | {r['claim']} | {r['book']} | {shown} | {v} | "
-                   f"{r['why']} |")
+        out.append(f"| {r['figure']} | {cell(r['claim'])} | {cell(r['book'])} | {shown} | {v} | "
+                   f"{cell(r['why'])} |")
     return "\n".join(out) + "\n"
 
 
