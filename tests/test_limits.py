@@ -321,8 +321,8 @@ def test_readme_example_avoids_the_ball():
         ctrl = rd.Controller(
             robot,
             [
-                rd.PositionTask(path, weight=1e7, gain=10.0),
-                rd.OrientationTask(path, weight=10.0, gain=10.0),
+                rd.PositionTask(path, weight=1e7, gain=50.0),
+                rd.OrientationTask(path, weight=1e3, gain=50.0),
                 rd.JointLimitTask(robot.lower, robot.upper, buffer=0.15, weight=1e3),
                 rd.ObstacleTask([ball], weight=1e4, schedule="smooth"),
                 rd.SelfCollisionTask(margin=0.04, weight=1e4),
@@ -331,14 +331,16 @@ def test_readme_example_avoids_the_ball():
             solver=solver,
         )
         q = robot.home.copy()
-        d = np.inf
+        d, speed = np.inf, 0.0
         for k in range(200):
             ctrl.update_obstacles(0.01 * k)
-            q += 0.01 * ctrl.step(q, 0.01 * k)
+            qd = ctrl.step(q, 0.01 * k)
+            q += 0.01 * qd
             d = min(d, ctrl.value("dmin_obstacle"))
-        res[solver] = d
-    assert res["wdls"] < 0.0
-    assert res["qp"] > 0.0
+            speed = max(speed, float(np.max(np.abs(qd) / robot.velocity)))
+        res[solver] = d, speed
+    assert res["wdls"][0] < -0.05 and res["wdls"][1] > 1.5  # into the ball, too fast
+    assert res["qp"][0] > 0.01 - 1e-3 and res["qp"][1] <= 1.0 + 1e-9
 
 
 def test_relaxation_is_reported_and_recovers():

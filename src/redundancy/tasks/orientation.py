@@ -30,15 +30,17 @@ class OrientationTask:
 
     Args:
         path: desired poses (only rotations are used here).
-        weight: W_O diagonal, scalar or (3,), >= 0, 1/rad^2.
-        gain: K_pO (1/s), >= 0.
+        weight: W_O diagonal, scalar or (3,), >= 0, 1/rad^2. Default 1e3: with W_P = 1e7,
+            1 rad of orientation error costs what 10 mm of position error does (the book's
+            10 per rad^2 makes 1 rad cost what 1 mm does, so orientation gives way first).
+        gain: K_pO (1/s), >= 0. Default 50, as the position task.
         form: ``"sin"`` (the book's k sin(phi)) or ``"angle"`` (k phi: zero only when the
             orientations agree, also at phi = pi).
     """
 
     path: Path
-    weight: object = 1.0
-    gain: float = 0.0
+    weight: object = 1e3
+    gain: float = 50.0
     form: str = "sin"
 
     def __post_init__(self) -> None:

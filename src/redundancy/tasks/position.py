@@ -26,13 +26,15 @@ class PositionTask:
 
     Args:
         path: desired poses (only positions are used here).
-        weight: W_P diagonal, scalar or (3,), >= 0, 1/m^2.
-        gain: K_pP (1/s), >= 0.
+        weight: W_P diagonal, scalar or (3,), >= 0, 1/m^2. Default 1e7: the book's
+            W_P = 10 per mm^2, against W_v ~ 1 (docs/design.md, "Choosing weights").
+        gain: K_pP (1/s), >= 0. Default 50: the error decays in about 20 ms, and
+            K dt = 0.5 at the book's 10 ms step (explicit Euler needs K dt < 2).
     """
 
     path: Path
-    weight: object = 1.0
-    gain: float = 0.0
+    weight: object = 1e7
+    gain: float = 50.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.path, Path):
