@@ -441,7 +441,7 @@ def simulate(
             bar = _progress_bar(controller, q, steps)
         ran = None
         if compiled:
-            ran = _run_compiled(controller, q, h, steps, rec, bar, bounds, growth, max_err)
+            ran = _run_compiled(controller, q, h, steps, rec, bar, bounds, screen, growth, max_err)
         for k in range(steps if ran is None else 0):
             t = k * h
             controller.update_obstacles(t)
@@ -480,7 +480,7 @@ _DSL = np.array(_DIAG_SLICES, dtype=np.int64)
 RUN_CHUNK = 250
 
 
-def _run_compiled(controller, q, h, steps, rec, bar, bounds, growth, max_err):
+def _run_compiled(controller, q, h, steps, rec, bar, bounds, screen, growth, max_err):
     """The run in compiled chunks; returns the stop reason ('' when it completed), or None
     when the controller cannot run compiled (an obstacle with a motion of the user's own)."""
     n = controller.robot.n
@@ -504,15 +504,14 @@ def _run_compiled(controller, q, h, steps, rec, bar, bounds, growth, max_err):
         # the Python loop's checks, on the recorded rows: the first that stops the run
         stop, upto = "", done
         qd_all = rows[:done, 1 + n : 1 + 2 * n]
-        bad = ~np.all(np.isfinite(qd_all), axis=1)
-        bad |= np.any(np.abs(qd_all) > bounds, axis=1) | np.any(h * np.abs(qd_all) > STEP_BOUND, 1)
+        bad = ~(np.max(np.abs(qd_all) * screen, axis=1) <= 1.0)  # (NaN is bad too)
         if max_err is not None:
             bad |= rows[:done, i_ep] > max_err
         bad |= (k + np.arange(done)) % growth.every == 0  # the growth test's own steps
         for s in np.flatnonzero(bad):
             dd[L.D_EPN], dd[L.D_EON] = rows[s, i_ep], rows[s, i_eo]
             qd = rows[s, 1 + n : 1 + 2 * n]
-            stop = _stop_reason(qd, bounds, (k + s) * h, dd, max_err, growth, k + int(s))
+            stop = _stop_reason(qd, screen, bounds, (k + s) * h, dd, max_err, growth, k + int(s))
             if stop:
                 upto = int(s) + 1
                 break
