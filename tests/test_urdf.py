@@ -91,6 +91,7 @@ def _random_q(robot, rng):
 CHAINS = [
     (ARM, "world", "tool", [DATA]),  # root link as base; fixed joints at both ends
     (ARM, "base", "l5", [DATA]),  # tip is the child of a movable joint
+    (ARM, "base", "slider", [DATA]),  # a prismatic joint at the end
     (ARM, "l1b", "sensor", [DATA]),  # base mid-chain; tip fixed to a link off the path
     (DATA / "capsule.urdf", "base", "l2"),
 ]
@@ -125,8 +126,13 @@ def test_fk_frames_and_jacobian_match_pinocchio(spec):
         np.testing.assert_allclose(robot.fk(q), ref.frame(tip), rtol=0, atol=TOL)
         np.testing.assert_allclose(robot.jacobian(q), ref.jacobian(tip), rtol=0, atol=TOL)
         for i, name in enumerate(robot.joint_names):
-            # pinocchio's joint frame is after the joint's own rotation, ours before it.
-            ours = ref.joint(name) @ _rot(robot.axes[i], -q[i])
+            # pinocchio's joint frame is after the joint's own motion, ours before it.
+            if robot.joint_types[i] == "prismatic":
+                undo = np.eye(4)
+                undo[:3, 3] = -robot.axes[i] * q[i]
+            else:
+                undo = _rot(robot.axes[i], -q[i])
+            ours = ref.joint(name) @ undo
             np.testing.assert_allclose(F[i], ours, rtol=0, atol=TOL)
         # frames(q)[k] (k >= 1) is fixed to the child link of movable joint k.
         rel = [np.linalg.inv(ref.frame(_child(ref, n))) @ F[k + 1]
@@ -319,8 +325,8 @@ MALFORMED = [
     ("branch", (ARM, "l3", "side_link"),
      r"tip_link 'side_link' is not downstream of base_link 'l3'"),
     ("reversed", (ARM, "tool", "base"), r"tip_link 'base' is not downstream of base_link 'tool'"),
-    ("no movable joint", (ARM, "l3", "l3c"), r"no revolute or continuous joint"),
-    ("prismatic", (ARM, "base", "slider"), r"joint 'slide' has unsupported type 'prismatic'"),
+    ("no movable joint", (ARM, "l3", "l3c"), r"no revolute, continuous or prismatic joint"),
+    ("planar", (ARM, "l1", "planer"), r"joint 'plane' has unsupported type 'planar'"),
     ("floating", (ARM, "world", "floater"), r"joint 'float' has unsupported type 'floating'"),
     ("planar", (ARM, "base", "planer"), r"joint 'plane' has unsupported type 'planar'"),
     ("no limit", (DATA / "nolimit.urdf", "base", "l2"),
@@ -369,7 +375,8 @@ def test_scenario_with_a_urdf_robot_runs():
 
 
 @pytest.mark.parametrize("robot, pattern", [
-    ({"tip_link": "slider"}, r"^robot: arm\.urdf: joint 'slide' has unsupported type 'prismatic'$"),
+    ({"base_link": "l1", "tip_link": "planer"},
+     r"^robot: arm\.urdf: joint 'plane' has unsupported type 'planar'$"),
     ({"urdf": "gone.urdf"}, r"^robot: URDF file not found: .*gone\.urdf$"),
     ({"base_link": "l3", "tip_link": "side_link"}, r"^robot: arm\.urdf: tip_link 'side_link'"),
     ({"bodies": [{"link": "nowhere", "kind": "sphere", "p0": [0, 0, 0], "radius": 1}]},

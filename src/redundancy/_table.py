@@ -134,3 +134,23 @@ class Table:
             keys = (self.used | self.asked | set(known)) - set(self.data)
             raise self.error(f"{self.path(cut(extra[0]))}: unknown key"
                              f"{suggest(extra[0], keys)}")  # fmt: skip
+
+
+#: Deepest nesting of tables and arrays a scenario or robot file may have (the formats
+#: need 5): deeper files are refused whatever Python's recursion limit is.
+MAX_DEPTH = 64
+
+
+def too_deep(doc, limit: int = MAX_DEPTH) -> bool:
+    """True when ``doc`` (parsed TOML) nests tables/arrays deeper than ``limit``; iterative,
+    so it cannot itself hit the recursion limit."""
+    stack = [(doc, 0)]
+    while stack:
+        obj, depth = stack.pop()
+        if depth > limit:
+            return True
+        if isinstance(obj, dict):
+            stack.extend((v, depth + 1) for v in obj.values())
+        elif isinstance(obj, list):
+            stack.extend((v, depth + 1) for v in obj)
+    return False

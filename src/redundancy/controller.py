@@ -65,6 +65,7 @@ from .tasks.obstacles import motion_table, obstacle_rows
 from .tasks.orientation import FORMS
 
 _F64 = np.dtype(np.float64)
+_BIG = float(np.finfo(float).max)
 _STATUS = {
     1: "the system matrix A is not positive definite (no damping and a rank-deficient task)",
     2: "the joint rates are not finite",
@@ -377,7 +378,7 @@ class Controller:
         """Steps k0 .. k0 + m - 1 of a run in one compiled call (see
         :func:`redundancy.compiled.run.run_chunk`); None when the obstacles move by a motion
         the compiled layer does not know. Used by :func:`redundancy.simulate`."""
-        if self._motions is None:
+        if self._motions is None or "step" in vars(self):  # a motion or a step of one's own
             return None
         from .compiled.run import run_chunk
 
@@ -474,7 +475,7 @@ class Controller:
     def update_obstacles(self, t: float) -> None:
         """Move every obstacle of the ObstacleTask to its scripted state at time t (s)."""
         if self.obstacle_task is not None and self.obst.shape[0]:
-            if t.__class__ is not float:
+            if t.__class__ is not float or not -_BIG < t < _BIG:  # (NaN fails it too)
                 t = as_scalar(t, "t")
             if self._motions is not None:
                 _move_all(self.obst, self._motions[0], self._motions[1], t, self._tmp)

@@ -18,7 +18,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from ._table import Table
+from ._table import Table, too_deep
 from ._validate import cut, describe
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
@@ -269,6 +269,8 @@ def load_scenario(path: str | FsPath) -> Scenario:
         raise ScenarioError(f"{path.name}: nested too deeply to read") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror})") from None
+    if too_deep(raw):
+        raise ScenarioError(f"{path.name}: nested too deeply to read")
     try:
         return build_scenario(raw, base_dir=path.parent, source=str(path))
     except RecursionError:

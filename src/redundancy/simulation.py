@@ -507,7 +507,7 @@ def _run_compiled(controller, q, h, steps, rec, bar, bounds, screen, growth, max
         bad = ~(np.max(np.abs(qd_all) * screen, axis=1) <= 1.0)  # (NaN is bad too)
         if max_err is not None:
             bad |= rows[:done, i_ep] > max_err
-        bad |= (k + np.arange(done)) % growth.every == 0  # the growth test's own steps
+        bad |= (k + np.arange(done)) % min(growth.every, 2**62) == 0  # the growth test steps
         for s in np.flatnonzero(bad):
             dd[L.D_EPN], dd[L.D_EON] = rows[s, i_ep], rows[s, i_eo]
             qd = rows[s, 1 + n : 1 + 2 * n]

@@ -75,6 +75,10 @@ def _load_robot_file(path: Path):
         raise ModelError(f"{path}: robot file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
+    from .._table import too_deep
+
+    if too_deep(data):
+        raise ModelError(f"{path.name}: nested too deeply to read")
     return build_robot(data, path.stem)
 
 
