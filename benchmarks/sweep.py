@@ -95,9 +95,9 @@ def main() -> None:
     print()
     print(
         "| workers | runs | wall (s) | start (s) | runs phase (s) | stop+write (s) | "
-        "compute/run (ms) | overhead/run (ms) | overhead % | 10,000 runs (s) |"
+        "compute/run (ms) | overhead/run (ms) | overhead % | runs/chunk | 10,000 runs (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         p = r["phases"]
         fixed = r["wall"] - r["runs_phase"]
@@ -107,7 +107,7 @@ def main() -> None:
         print(
             f"| {r['workers']} | {r['runs']} | {r['wall']:.1f} | {start:.1f} | "
             f"{r['runs_phase']:.1f} | {p['stop_workers']:.1f} | {1e3 * r['compute_median']:.1f} | "
-            f"{1e3 * r['overhead_per_run']:.2f} | {pct:.1f} | {est:.0f} |"
+            f"{1e3 * r['overhead_per_run']:.2f} | {pct:.1f} | {r['chunk']} | {est:.0f} |"
         )
     if len(results) >= 2:
         r1, r2 = results[0], results[1]
