@@ -6,7 +6,7 @@ A mutation is *nonsense* when no reading of the file could make it right: a bool
 inf or a string where a number is meant, a negative weight, gain, radius, margin or time, an
 array with one entry too many, a table or a 100-deep list in place of a value, an unknown
 key. Those must be refused. Others (huge, tiny or zero numbers, a value wrapped in a list, a
-key deleted) may go either way. Seeded: the same cases every run (about 1300, under ten seconds).
+key deleted) may go either way. Seeded: the same 1 202 cases every run.
 """
 
 import copy
