@@ -33,9 +33,7 @@ Z3 = [0.0, 0.0, 0.0]
 
 # Violations the audit found that are not fixed yet: these tests are expected to fail
 # (strict: a fix turns them into failures until the name is removed from this set).
-KNOWN_VIOLATIONS = {
-    'test_urdf_body_override_nan_point',  # in model/urdf.py (not this branch's to edit)
-}
+KNOWN_VIOLATIONS: set[str] = set()
 _REASONS: dict[str, str] = {}
 
 

@@ -564,6 +564,8 @@ def _override_rows(bodies, ch: _Chain, fname: str) -> dict[str, list[list[float]
             raise ModelError(f"{where}: p0, p1 and radius must be numbers") from None
         if p0.shape != (3,) or p1.shape != (3,) or not (math.isfinite(r) and r > 0):
             raise ModelError(f"{where}: p0 and p1 need 3 coordinates and radius must be > 0")
+        if not (np.all(np.isfinite(p0)) and np.all(np.isfinite(p1))):
+            raise ModelError(f"{where}: p0 and p1 must be finite")
         k, T = ch.groups[link]
         M = np.linalg.inv(ch.P[k]) @ T
         rows.append([k, KINDS[kind], *(M[:3, :3] @ p0 + M[:3, 3]), *(M[:3, :3] @ p1 + M[:3, 3]), r])
