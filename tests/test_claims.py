@@ -18,7 +18,7 @@ from redundancy import reproduce as R
 # rows per figure; a new row must be added here (and so gets its test)
 ROWS = {
     "3.12": 4, "3.13": 4, "3.14": 3, "3.15": 3, "3.17": 4, "avoidance": 2, "panda": 4,
-    "hard-limits": 3,
+    "hard-limits": 3, "3.17-map": 0,
 }  # fmt: skip
 FACTOR = 3.0  # the factor docs/rediestro.md states
 

@@ -617,6 +617,31 @@ def fig_hard_limits(runs, out: Path):
     return files, rows
 
 
+def sweep_dir() -> Path:
+    """The directory of the shipped sweep files."""
+    return Path(str(resources.files("redundancy") / "data" / "sweeps"))
+
+
+def fig_3_17_map(runs, out: Path):
+    """Fig 3.17 generalised (ours): W_c x object speed, 21 x 20 runs each, with the soft
+    scheme and with hard limits, by ``redundancy sweep`` in this process; heat maps with the
+    book's three weights marked, and each sweep's summary.md."""
+    import argparse
+
+    from .sweep.command import main as sweep_main
+
+    files = []
+    for name in ("fig3_17_map", "fig3_17_map_qp"):
+        d = out / name
+        args = argparse.Namespace(
+            sweep=str(sweep_dir() / f"{name}.toml"), out=str(d), scheduler=None, workers=0,
+            chunk_size=None, no_plots=False, quiet=not runs.progress,
+        )  # fmt: skip
+        sweep_main(args)
+        files += sorted(d.glob("*.png"))
+    return files, []
+
+
 FIGURES = {
     "3.12": fig_3_12,
     "3.13": fig_3_13,
@@ -626,6 +651,7 @@ FIGURES = {
     "avoidance": fig_avoidance,
     "panda": fig_panda,
     "hard-limits": fig_hard_limits,
+    "3.17-map": fig_3_17_map,
 }
 
 
@@ -698,6 +724,6 @@ def reproduce(out_dir, only=None, progress: bool = False) -> dict:
         summaries[name] = run_summary(res, sc)
     (out / "summary.md").write_text(_markdown(rows))
     report = {"headline": headline(rows), "factor": FACTOR, "rows": rows, "runs": summaries,
-              "files": [p.name for p in files]}
+              "files": [str(p.relative_to(out)) for p in files]}
     (out / "summary.json").write_text(json.dumps(report, indent=2, default=lambda x: None))
     return report
