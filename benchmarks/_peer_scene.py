@@ -184,10 +184,17 @@ def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller
 
 
 def ours_qp_controller(scene: Scene) -> rd.Controller:
-    """The same tasks (the same objective) under hard limits (``solver="qp"``): joint
-    position and speed limits, and velocity dampers keeping the clearances that pink and mink
-    keep as floors (CLEAR_OBS, CLEAR_SELF), active from the same influence distances."""
+    """The same tasks under hard limits (``solver="qp"``), with the library's default pose
+    weights and gains (W_P = 1e7, W_O = 1e3, K = 50): joint position and speed limits, and
+    velocity dampers keeping the clearances that pink and mink keep as floors (CLEAR_OBS,
+    CLEAR_SELF), active from the same influence distances."""
     soft = ours_controller(scene)
+    tasks = [  # the library's defaults for the pose (docs/design.md, "Choosing weights")
+        rd.PositionTask(scene.path) if isinstance(t, rd.PositionTask)
+        else rd.OrientationTask(scene.path) if isinstance(t, rd.OrientationTask)
+        else t
+        for t in soft.tasks
+    ]
     limits = [
         rd.JointPositionLimit(),
         rd.JointVelocityLimit(),
@@ -195,7 +202,7 @@ def ours_qp_controller(scene: Scene) -> rd.Controller:
         rd.SelfCollisionLimit(safety=CLEAR_SELF, influence=INFLUENCE_SELF, speed=0.5),
     ]
     return rd.Controller(
-        scene.robot, soft.tasks, soft.damping, diagnostics=False, solver="qp", limits=limits
+        scene.robot, tasks, soft.damping, diagnostics=False, solver="qp", limits=limits
     )
 
 
