@@ -262,21 +262,7 @@ class _Recorder:
         """Steps k0 .. k0 + len(rows) - 1 from a compiled chunk (see
         :func:`redundancy.compiled.run.run_chunk`): the same bookkeeping as :meth:`record`."""
         m = rows.shape[0]
-        tags = [""] * m
-        crit7 = np.full((m, crits.shape[1], 7), np.nan)
-        for s in np.flatnonzero(np.any(crits[:, :, 0] >= 0, axis=1)):
-            tg, c = [], 0
-            for r in crits[s]:
-                kind = int(r[0])
-                if kind < 0:
-                    break
-                if kind == L.C_JL:
-                    tg.append(f"joint{int(r[1]) + 1}")
-                else:
-                    tg.append(f"{_KINDS[kind]}:{int(r[1])}-{int(r[2])}")
-                    crit7[s, c, :6], crit7[s, c, 6] = r[5:11], r[3]
-                    c += 1
-            tags[s] = ";".join(tg)
+        tags, crit7 = _tags_and_points(crits)
         s = 0
         while s < m:  # up to the next flush of the sink's chunk
             e = min(m, s + LOG_CHUNK - (k0 + s - self.written))
@@ -405,6 +391,7 @@ def simulate(
     log=None,
     max_samples: int = MAX_SAMPLES,
     compiled: bool = True,
+    diagnostics: bool = True,
 ) -> SimResult:
     """Run ``controller`` from ``q0`` (rad) for ``duration`` s with step ``dt`` s.
 
@@ -418,13 +405,16 @@ def simulate(
             the first row; then ``finish(reason)`` ('' when the run completed). An OSError
             from it stops the run (``SimResult.write_error``).
         max_samples: steps the result keeps in full (see :data:`MAX_SAMPLES`).
+        diagnostics: log the condition number and the smallest self distance at every step
+            (about half the step's cost on the REDIESTRO stand-in, 70 cylinder pairs); with
+            False those columns are NaN / inf (or the self-collision task's distance).
         compiled: run in compiled chunks of :data:`RUN_CHUNK` steps (obstacle motions, step,
             Euler and logging in one call) when the obstacles move by scripted motions;
             False (or a motion of the user's own) runs the Python loop, the reference.
     """
     q, h, steps, max_err = _checked(controller, q0, duration, dt, max_position_error, max_samples)
     controller.dt = h  # the hard limits look one control period ahead
-    controller.diagnostics = True  # the log has cond and dmin_self in every row
+    controller.diagnostics = bool(diagnostics)  # cond and dmin_self in every row
     bounds = rate_bounds(controller.robot.velocity)
     screen = np.maximum(1.0 / bounds, h / STEP_BOUND)
     growth = _Growth(h)
@@ -475,6 +465,36 @@ def simulate(
 
 
 _KINDS = {L.C_OBST: "obstacle", L.C_SELF: "self"}
+_TAGS: dict[bytes, str] = {}  # active-set tags by the (kind, i, j) rows they come from
+
+
+def _tags_and_points(crits: np.ndarray) -> tuple[list[str], np.ndarray]:
+    """The ``active`` tag of each step of a compiled chunk and its critical points
+    [pa, pb, h] (obstacle and self rows only, in order; NaN rows when unused). The step logs
+    joint rows first, then obstacle rows, then self rows, each block contiguous."""
+    from .compiled.run import critical_points
+
+    m, cmax = crits.shape[0], crits.shape[1]
+    n_act = np.count_nonzero(crits[:, :, 0] >= 0, axis=1)
+    crit7 = np.empty((m, cmax, 7))
+    critical_points(crits, m, crit7)
+    tags = [""] * m
+    for s in np.flatnonzero(n_act):
+        key = crits[s, : n_act[s], :3].tobytes()
+        tag = _TAGS.get(key)
+        if tag is None:
+            parts = []
+            for r in crits[s, : n_act[s]]:
+                k = int(r[0])
+                if k == L.C_JL:
+                    parts.append(f"joint{int(r[1]) + 1}")
+                else:
+                    parts.append(f"{_KINDS[k]}:{int(r[1])}-{int(r[2])}")
+            tag = ";".join(parts)
+            if len(_TAGS) < 100_000:
+                _TAGS[key] = tag
+        tags[s] = tag
+    return tags, crit7
 _DSL = np.array(_DIAG_SLICES, dtype=np.int64)
 #: Steps per compiled call of a run (between two calls Python sees Ctrl-C and the log).
 RUN_CHUNK = 250

@@ -8,6 +8,7 @@ obstacles move by scripted motions; its Python loop is the reference (tests: sam
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from . import layout as L
 from .motion import move_all
@@ -58,3 +59,25 @@ def run_chunk(buf, idx, mot, wp, q, k0, m, dt, dsl, rows, frames, obs, crits, tm
         for i in range(n):
             q[i] += dt * buf[o_out + i]
     return m, 0
+
+
+@nb.njit(cache=True)
+def critical_points(crits, m, pts):
+    """pts[s, c] = [pa, pb, h] of the c-th obstacle or self row of step s (< m) of a chunk's
+    ``crits`` (NaN rows after the last); joint rows carry no points. Returns nothing."""
+    cmax = crits.shape[1]
+    for s in range(m):
+        c = 0
+        for r in range(cmax):
+            kind = crits[s, r, 0]
+            if kind < 0.0:
+                break
+            if kind == L.C_JL:
+                continue
+            for e in range(6):
+                pts[s, c, e] = crits[s, r, 5 + e]
+            pts[s, c, 6] = crits[s, r, 3]
+            c += 1
+        for cc in range(c, cmax):
+            for e in range(7):
+                pts[s, cc, e] = np.nan
