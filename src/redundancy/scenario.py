@@ -58,8 +58,9 @@ class Scenario:
     book: dict
     source: str = ""
 
-    def run(self, progress: bool = False):
-        """Simulate; returns :class:`redundancy.simulation.SimResult`. Warns
+    def run(self, progress: bool = False, log=None):
+        """Simulate (``log``: a sink for the rows as they come, see
+        :func:`redundancy.simulate`); returns :class:`redundancy.simulation.SimResult`. Warns
         (:class:`redundancy.model.home.StartWarning`) when ``q0`` is singular or in contact."""
         from .model.home import warn_start
         from .simulation import simulate
@@ -72,6 +73,7 @@ class Scenario:
             self.dt,
             max_position_error=self.max_position_error,
             progress=progress,
+            log=log,
         )
 
 

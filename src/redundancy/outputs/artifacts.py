@@ -44,21 +44,13 @@ def prepare_dir(out_dir) -> Path:
 
 def run_logged(scenario, out_dir, *, progress: bool = False):
     """Simulate ``scenario`` while streaming its log to ``out_dir/log.csv``."""
-    from ..simulation import log_names, simulate
+    from ..simulation import log_names
 
     writer = LogWriter(Path(out_dir) / "log.csv")
     reason = "stopped before the first step"
     try:
         writer.start(log_names(scenario.robot.n))  # the log exists (and is marked) at once
-        return simulate(
-            scenario.controller,
-            scenario.q0,
-            scenario.duration,
-            scenario.dt,
-            max_position_error=scenario.max_position_error,
-            progress=progress,
-            log=_Started(writer),
-        )
+        return scenario.run(progress=progress, log=_Started(writer))
     except MemoryError:
         reason = "out of memory (MemoryError) before the first step"
         raise
