@@ -222,3 +222,20 @@ def test_controller_frames_are_the_steps_kinematics():
     q = robot.home + 0.2
     ctrl.step(q, 0.0)
     assert np.allclose(ctrl.frames, robot.frames(q), atol=1e-14)
+
+
+def test_array_like_q_costs_no_extra_compile():
+    """A read-only, non-contiguous or list q runs the same compiled version of the step."""
+    from redundancy.compiled.step import step as kernel
+
+    robot = rd.robots.panda()
+    T0 = robot.fk(robot.home)
+    ctrl = rd.Controller(robot, [rd.PositionTask(rd.Path.hold(T0[:3, 3], T0[:3, :3]))])
+    ref = ctrl.step(robot.home.copy(), 0.0).copy()
+    before = len(kernel.signatures)
+    ro = robot.home.copy()
+    ro.setflags(write=False)
+    strided = np.repeat(robot.home, 2)[::2]
+    for q in (ro, strided, list(robot.home), tuple(robot.home)):
+        np.testing.assert_array_equal(ctrl.step(q, 0.0), ref)
+    assert len(kernel.signatures) == before
