@@ -17,7 +17,8 @@ from redundancy.limits import (
     SelfCollisionLimit,
     joint_interval,
 )
-from redundancy.limits.collision import obstacle_rows, self_rows
+from redundancy.limits.obstacles import obstacle_rows
+from redundancy.limits.self_collision import self_rows
 from redundancy.random_scenes import crossing_scene
 from redundancy.solver import solve_limited
 

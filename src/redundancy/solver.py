@@ -112,7 +112,8 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
         SelfCollisionLimit,
         joint_interval,
     )
-    from .limits.collision import obstacle_rows, self_rows
+    from .limits.obstacles import obstacle_rows
+    from .limits.self_collision import self_rows
 
     robot = config.robot
     n = robot.n

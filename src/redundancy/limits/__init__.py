@@ -10,18 +10,17 @@ they can (and are relaxed by the least amount, and reported, when they cannot):
 * :class:`ObstacleLimit`, :class:`SelfCollisionLimit` -- velocity dampers on the distances
   (Faverjon-Tournassoud), the obstacle's own velocity fed forward.
 
-Each module holds one limit with its math and a plain-numpy reference of what the compiled
-stage (:mod:`redundancy.compiled.stages.limits`) builds.
+One module per limit, with its math and (for the collision limits) a plain-numpy reference
+of the rows the compiled stage (:mod:`redundancy.compiled.stages.limits`) builds;
+``joint_interval`` is the reference of the joint bounds, ``damper`` the shared damper.
 """
 
-from .collision import ObstacleLimit, SelfCollisionLimit
-from .joints import (
-    DEFAULT_ACCELERATION_FACTOR,
-    JointAccelerationLimit,
-    JointPositionLimit,
-    JointVelocityLimit,
-    joint_interval,
-)
+from .joint_acceleration import DEFAULT_ACCELERATION_FACTOR, JointAccelerationLimit
+from .joint_interval import joint_interval
+from .joint_position import JointPositionLimit
+from .joint_velocity import JointVelocityLimit
+from .obstacles import ObstacleLimit
+from .self_collision import SelfCollisionLimit
 
 __all__ = [
     "DEFAULT_ACCELERATION_FACTOR",

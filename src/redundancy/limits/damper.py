@@ -1,0 +1,51 @@
+"""Collision limits: velocity dampers on distances (Faverjon-Tournassoud; ours, beside the
+book's weighted obstacle and self-collision tasks).
+
+For each arm-obstacle pair and each self pair closer than the influence distance d_i (m),
+with d (m) the exact signed distance of the primitives (the one the soft tasks use):
+
+    d_dot >= -xi (d - d_s) / (d_i - d_s)
+
+xi (m/s) is the approach speed allowed at d_i, falling to 0 at the safety distance d_s and
+turning into a push-out below it. For an obstacle moving at v (m/s),
+d_dot = r q_dot + u^T v with r = -u^T J(p_a) and u the unit normal from the arm to the
+obstacle: its velocity is fed forward (the book's MOCA idea), so a moving obstacle is met
+by the arm moving away in time, not by the damper noticing after the fact. In discrete time
+(explicit Euler, period dt) the damper keeps d - d_s >= (d_0 - d_s)(1 - dt xi / (d_i - d_s))^k
+to first order, which needs dt xi < d_i - d_s (checked).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import as_scalar
+from ..exceptions import InputError
+
+
+@dataclass(eq=False)
+class Damper:
+    safety: float
+    influence: float
+    speed: float
+
+    def __post_init__(self) -> None:
+        self.safety = as_scalar(self.safety, "safety", minimum=0.0)
+        self.influence = as_scalar(self.influence, "influence", positive=True)
+        self.speed = as_scalar(self.speed, "speed", positive=True)
+        if self.influence <= self.safety:
+            raise InputError(f"influence ({self.influence} m) must exceed safety ({self.safety} m)")
+
+    def check_period(self, dt: float) -> None:
+        """The damper is stable in discrete time only for dt xi < d_i - d_s."""
+        if dt * self.speed >= self.influence - self.safety:
+            raise InputError(
+                f"speed: dt * speed ({dt * self.speed:.4g} m) must be below influence - safety "
+                f"({self.influence - self.safety:.4g} m) for a stable damper"
+            )
+
+    def lower_bound(self, d: np.ndarray) -> np.ndarray:
+        """The damper's lower bound on d_dot (m/s) at distances d (m)."""
+        return -self.speed * (np.asarray(d) - self.safety) / (self.influence - self.safety)
