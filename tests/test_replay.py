@@ -665,3 +665,18 @@ def test_page_marks_penetration_and_shows_a_scale(browser: DevTools, tmp_path: P
     assert min(abs(mant - m) for m in (1, 2, 5)) < 1e-9  # a round length
     text = browser.eval("document.getElementById('scale-text').textContent")
     assert text.startswith("scale bar ")
+
+
+def test_page_says_when_a_hard_limit_was_relaxed(browser: DevTools, tmp_path: Path) -> None:
+    data, _ = make_data(n=12)
+    rel = np.zeros(12)
+    rel[4] = 0.0371
+    browser.open(write_replay(tmp_path / "rel.html", replace(data, relaxed=rel)).as_uri())
+    assert "relaxed" in _legend_keys(browser)
+    _set_time(browser, float(data.t[4]))
+    text = browser.eval("document.getElementById('status').textContent")
+    assert text == "hard limit relaxed by 0.037 m/s (or rad/s)"
+    _set_time(browser, float(data.t[2]))
+    assert "relaxed" not in browser.eval("document.getElementById('status').textContent")
+    with pytest.raises(InputError, match="relaxed"):
+        write_replay(tmp_path / "bad.html", replace(data, relaxed=-rel))

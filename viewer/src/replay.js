@@ -25,6 +25,7 @@ const COLORS = {
   grid: 0xc8ccd2,
   gridCenter: 0x9aa0a8,
   penetration: 0xb000b0,
+  relaxed: 0xe07000,
   scale: 0x222222,
 };
 
@@ -61,6 +62,8 @@ const HAS = {
   penetration: Array.isArray(D.penetration) && D.penetration.some((p) => finite(p) && p > 0),
 };
 const penAt = (i) => (HAS.penetration && finite(D.penetration[i]) ? D.penetration[i] : 0);
+HAS.relaxed = Array.isArray(D.relaxed) && D.relaxed.some((r) => finite(r) && r > 0);
+const relaxedAt = (i) => (HAS.relaxed && finite(D.relaxed[i]) ? D.relaxed[i] : 0);
 window.REPLAY_HAS = HAS;
 
 // ---------------------------------------------------------------- primitives
@@ -168,6 +171,7 @@ html,body{margin:0;height:100%;overflow:hidden;background:#f3f4f6;
 #hud .sw{display:inline-block;width:14px;height:3px;vertical-align:middle;margin:0 4px 0 8px}
 #hud .row{margin-top:3px}
 #hud .pen{color:#b000b0;font-weight:600}
+#hud .relaxed{color:#e07000;font-weight:600}
 #hud .grad{display:inline-block;width:40px;height:6px;vertical-align:middle;margin:0 4px;
   background:linear-gradient(90deg,#e61919,#e6e619,#19e619)}
 #controls{position:absolute;left:0;right:0;bottom:0;display:flex;gap:10px;align-items:center;
@@ -209,6 +213,7 @@ function buildDom() {
       '</span><span class="grad"></span>far</span>');
   }
   if (HAS.penetration) parts.push(entry('penetration', COLORS.penetration, 'penetration'));
+  if (HAS.relaxed) parts.push(entry('relaxed', COLORS.relaxed, 'hard limit relaxed'));
   legend.innerHTML = parts.join('');
   const scaleText = document.createElement('div');
   scaleText.id = 'scale-text';
@@ -535,7 +540,11 @@ function applyIndex(i) {
   }
   const pen = penAt(i);
   mat.arm.color.setHex(pen > 0 ? COLORS.penetration : COLORS.arm);
-  if (pen > 0) ui.status.innerHTML = `<span class="pen">penetration ${fmtLength(pen)}</span>`;
+  const rel = relaxedAt(i);
+  const relText = rel > 0 ? ` <span class="relaxed">hard limit relaxed by ${rel.toPrecision(2)}` +
+    ' m/s (or rad/s)</span>' : '';
+  if (pen > 0) ui.status.innerHTML = `<span class="pen">penetration ${fmtLength(pen)}</span>` + relText;
+  else if (rel > 0) ui.status.innerHTML = relText.trim();
   else if (!HAS.critical) ui.status.textContent = '';
   else ui.status.textContent = `${nActive} active constraint${nActive === 1 ? '' : 's'}, ` +
     'no penetration';

@@ -98,6 +98,8 @@ def replay_data(result, robot, title: str = ""):
         title=title,
         # depth inside an obstacle or the arm itself (m), from the true distances
         penetration=np.maximum(0.0, -np.fmin(c["dmin_obstacle"], c["dmin_self"])),
+        # QP mode: how much a hard limit had to give way (m/s or rad/s), when it did
+        relaxed=c["relaxed"] if "relaxed" in c and np.nanmax(c["relaxed"], initial=0) > 0 else None,
     )
 
 

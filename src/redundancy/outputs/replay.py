@@ -53,6 +53,8 @@ class ReplayData:
         title: shown at the top of the page / video.
         penetration: optional (T,) depth [m] >= 0 by which the arm is inside an obstacle or
             itself at each sample (0: clear; NaN: unknown); the page marks those samples.
+        relaxed: optional (T,) largest relaxation of a hard limit (QP mode) at each sample,
+            m/s or rad/s, >= 0 (0: every limit held); the page says when and by how much.
     """
 
     t: np.ndarray
@@ -65,6 +67,7 @@ class ReplayData:
     critical: np.ndarray
     title: str = ""
     penetration: np.ndarray | None = None
+    relaxed: np.ndarray | None = None
 
 
 def _as_float(name: str, value: Any) -> np.ndarray:
@@ -159,6 +162,12 @@ def validate_replay_data(data: ReplayData) -> ReplayData:
         _check_shape("penetration", penetration, (T,), f"(T,) with T = {T}")
         if np.any(penetration[np.isfinite(penetration)] < 0):
             raise InputError("ReplayData.penetration must be >= 0 (a depth in metres)")
+    relaxed = None
+    if data.relaxed is not None:
+        relaxed = _as_float("relaxed", data.relaxed)
+        _check_shape("relaxed", relaxed, (T,), f"(T,) with T = {T}")
+        if np.any(relaxed[np.isfinite(relaxed)] < 0):
+            raise InputError("ReplayData.relaxed must be >= 0 (a relaxation in m/s or rad/s)")
 
     return ReplayData(
         t=t,
@@ -171,6 +180,7 @@ def validate_replay_data(data: ReplayData) -> ReplayData:
         critical=critical,
         title=data.title,
         penetration=penetration,
+        relaxed=relaxed,
     )
 
 
@@ -197,6 +207,7 @@ def take_samples(data: ReplayData, idx: np.ndarray) -> ReplayData:
         ee_actual=data.ee_actual[idx],
         critical=data.critical[idx],
         penetration=None if data.penetration is None else data.penetration[idx],
+        relaxed=None if data.relaxed is None else data.relaxed[idx],
     )
 
 
@@ -227,6 +238,8 @@ def replay_json(data: ReplayData, sample_index: np.ndarray | None = None) -> str
     }
     if data.penetration is not None:
         payload["penetration"] = _json_array(data.penetration)
+    if data.relaxed is not None:
+        payload["relaxed"] = _json_array(data.relaxed)
     payload["title"] = data.title
     # Extra field: which input sample each page sample is (differs from 0..T-1 when subsampled).
     idx = np.arange(data.t.shape[0]) if sample_index is None else sample_index
