@@ -57,7 +57,7 @@ def run_chunk(buf, idx, mot, wp, q, k0, m, dt, dsl, rows, frames, obs, crits, tm
             for e in range(L.CRIT):
                 crits[s, c, e] = buf[c0 + c * L.CRIT + e]
         for i in range(n):
-            q[i] += 1.005 * dt * buf[o_out + i]
+            q[i] += dt * buf[o_out + i]
     return m, 0
 
 
