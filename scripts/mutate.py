@@ -42,11 +42,11 @@ M = "tests/test_mutants.py"
 S = "tests/test_strict_inputs.py"
 MUTANTS = [
     # --- the eight gaps of issue 14, and the 'sin' form of the twin test
-    Mutant("jla_upper_sign", "compiled/step.py",
+    Mutant("jla_upper_sign", "compiled/stages/joint_limits.py",
            "            depth = hi - beta - qi  # negative: push down",
            "            depth = qi - (hi - beta)  # negative: push down", (M,),
            "JLA pushes a joint into its upper limit (compiled step)"),
-    Mutant("jla_normalisation", "compiled/step.py",
+    Mutant("jla_normalisation", "compiled/stages/joint_limits.py",
            "        w = wj * smoothstep(abs(depth) / beta)",
            "        w = wj * smoothstep(abs(depth))", (M,),
            "JLA weight schedule without the division by the buffer width"),
@@ -54,7 +54,7 @@ MUTANTS = [
            "        self.value = v",
            "        self.value = v[::-1] if v.ndim else v", (M,),
            "per-joint fixed damping in reverse order (both twins see it)"),
-    Mutant("damping_no_floor", "compiled/step.py",
+    Mutant("damping_no_floor", "compiled/stages/damping.py",
            "            wv_scalar = prm[L.P_DMIN]",
            "            wv_scalar = wv_scalar", (M,),
            "variable damping without its floor `minimum` (compiled)"),
