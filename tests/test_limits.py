@@ -442,3 +442,60 @@ def test_scenario_qp_defaults_and_tables(tmp_path):
     assert sc.controller.limits[0].safety == 0.02
     res = sc.run()
     assert res.completed
+
+
+_ALLOC_CODE = """
+import numba as nb
+import numpy as np
+import redundancy as rd
+from numba.core.runtime import rtsys
+from redundancy.compiled.step import step as kernel
+from redundancy.random_scenes import crossing_scene
+robot = rd.robots.panda()
+scene = crossing_scene(robot, 7, speed=(1.0, 1.0), duration=2.0)
+lims = [rd.JointPositionLimit(), rd.JointVelocityLimit(np.full(7, 0.2)), rd.ObstacleLimit(),
+        rd.SelfCollisionLimit()]
+ctrl = rd.Controller(robot, scene.tasks, rd.FixedDamping(1.0), solver="qp", limits=lims)
+q = robot.home.copy()
+for k in range(200):  # to a step whose QP needs the slack (the longest path)
+    ctrl.update_obstacles(0.01 * k)
+    ctrl.step(q, 0.01 * k)
+    if ctrl.value("relaxed") > 0:
+        break
+    q += 0.01 * ctrl.qd
+assert ctrl.value("relaxed") > 0
+t = 0.01 * k
+
+@nb.njit
+def loop(buf, idx, q, t, n):
+    s = 0
+    for _ in range(n):
+        s += kernel(buf, idx, q, t)
+    return s
+
+loop(ctrl._buf, ctrl._idx, q, t, 1)
+s0 = rtsys.get_allocation_stats()
+loop(ctrl._buf, ctrl._idx, q, t, 1)
+s1 = rtsys.get_allocation_stats()
+loop(ctrl._buf, ctrl._idx, q, t, 1000)
+s2 = rtsys.get_allocation_stats()
+assert ctrl.value("relaxed") > 0
+print(s1.alloc - s0.alloc, s2.alloc - s1.alloc)
+"""
+
+
+def test_qp_step_allocates_nothing_even_when_relaxed(tmp_path):
+    """numba's own allocator (NRT statistics; tracemalloc cannot see it): 1000 QP steps that
+    go through the slack QP, in one compiled loop, allocate what one does: only the loop's
+    own argument wrappers."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_NRT_STATS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", _ALLOC_CODE], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    one, many = map(int, out.stdout.strip().splitlines()[-1].split())
+    assert many == one <= 4
