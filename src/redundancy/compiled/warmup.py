@@ -31,8 +31,8 @@ def announce() -> bool:
     if not cache_is_cold():
         return False
     print(
-        "redundancy: compiling the control kernels (first run only, about 1-2 minutes on "
-        "2 cores; later runs start in about a second) ...",
+        "redundancy: compiling the control kernels (first run only, about a minute on 2 "
+        "cores, longer on a busy machine; later runs start in about a second) ...",
         file=sys.stderr,
         flush=True,
     )
