@@ -200,6 +200,11 @@ def test_deeply_nested_file_is_one_line_error(tmp_path):
     f.write_text('robot = "rediestro"\nduration = 1.0\nx = ' + "[" * 600 + "]" * 600 + "\n")
     one_line(lambda: rd.load_scenario(f), r"^deep\.toml: nested too deeply", rd.ScenarioError)
     one_line(lambda: load_robot_file(f), r"^deep\.toml: nested too deeply", rd.ModelError)
+    from redundancy.sweep.spec import parse_sweep
+
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(f'base = "{f}"\n')  # the sweep reads its base the same way
+    one_line(lambda: parse_sweep(sweep), r"^deep\.toml: nested too deeply", rd.ScenarioError)
 
 
 def test_misspelt_key_gets_a_suggestion(tmp_path):

@@ -154,3 +154,30 @@ def too_deep(doc, limit: int = MAX_DEPTH) -> bool:
         elif isinstance(obj, list):
             stack.extend((v, depth + 1) for v in obj)
     return False
+
+
+def read_toml(path, what: str, error: type[RedundancyError] = ScenarioError) -> dict:
+    """Parse the TOML file ``path`` (a ``what`` file: "scenario", "robot", "sweep"...), every
+    failure a one-line ``error`` naming the file: missing, a directory, unreadable, not
+    UTF-8, not TOML, or nested deeper than :data:`MAX_DEPTH`."""
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: {what} file not found") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a directory, not a {what} file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
+    except UnicodeDecodeError:
+        raise error(f"{path.name}: not a UTF-8 text file") from None
+    except RecursionError:
+        raise error(f"{path.name}: nested too deeply to read") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read the {what} file ({exc.strerror})") from None
+    if too_deep(doc):
+        raise error(f"{path.name}: nested too deeply to read")
+    return doc

@@ -12,13 +12,12 @@ with length squared); orientation and damping weights are per rad^2 and unchange
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 import numpy as np
 
-from ._table import Table, too_deep
+from ._table import Table, read_toml
 from ._validate import cut, describe
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
@@ -257,22 +256,7 @@ def _check_gain(t: Table, gain: float, dt: float) -> float:
 def load_scenario(path: str | FsPath) -> Scenario:
     """Read and check a scenario file; see docs/scenarios.md for every field."""
     path = FsPath(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: scenario file not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{path}: is a directory, not a scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path.name}: not a UTF-8 text file") from None
-    except RecursionError:
-        raise ScenarioError(f"{path.name}: nested too deeply to read") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read the scenario ({exc.strerror})") from None
-    if too_deep(raw):
-        raise ScenarioError(f"{path.name}: nested too deeply to read")
+    raw = read_toml(path, "scenario")
     try:
         return build_scenario(raw, base_dir=path.parent, source=str(path))
     except RecursionError:

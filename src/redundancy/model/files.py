@@ -7,12 +7,11 @@ Every key is checked: a wrong or missing key is a one-line :class:`ModelError` n
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from .._validate import cut, describe
+from .._validate import describe
 from ..exceptions import ModelError
 
 KINDS = {"sphere": 0, "capsule": 1, "cylinder": 2}
@@ -69,17 +68,9 @@ def load_robot_file(path: str | Path):
 
 
 def _load_robot_file(path: Path):
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{path}: robot file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{path.name}: not valid TOML ({cut(exc, 160)})") from None
-    from .._table import too_deep
+    from .._table import read_toml
 
-    if too_deep(data):
-        raise ModelError(f"{path.name}: nested too deeply to read")
-    return build_robot(data, path.stem)
+    return build_robot(read_toml(path, "robot", ModelError), path.stem)
 
 
 def build_robot(data: dict, name: str = "robot"):

@@ -13,14 +13,13 @@ from __future__ import annotations
 import copy
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .._table import Table
+from .._table import Table, read_toml
 from ..exceptions import RedundancyError, ScenarioError
 
 _TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
@@ -188,15 +187,9 @@ def _grid_axis(key: str, value, where: str) -> Axis:
         return Axis(key, tokens, "value", values=[_toml_value(v, where) for v in value])
     t = Table(value, where)
     mode = t.string("set", _MODES, "value")
-    forms = [f for f in ("values", "linspace", "logspace") if t.has(f)]
-    if len(forms) != 1:
-        raise ScenarioError(f"{where}: give exactly one of values, linspace, logspace")
-    form = forms[0]
+    form = _one_form(t, ("values", "linspace", "logspace"), where)
     if form == "values":
-        vals = t.raw("values")
-        if not isinstance(vals, list) or not vals:
-            raise ScenarioError(f"{where}.values: must list at least one value")
-        vals = [_toml_value(v, f"{where}.values") for v in vals]
+        vals = _value_list(t, "values", where)
     else:
         a = t.array(form, (3,))
         lo, hi, num = float(a[0]), float(a[1]), a[2]
@@ -216,19 +209,29 @@ def _grid_axis(key: str, value, where: str) -> Axis:
     return Axis(key, tokens, mode, values=vals)
 
 
+def _one_form(t: Table, forms: tuple[str, ...], where: str) -> str:
+    """The one of ``forms`` that table ``t`` gives (an error for none or several)."""
+    given = [f for f in forms if t.has(f)]
+    if len(given) != 1:
+        raise ScenarioError(f"{where}: give exactly one of {', '.join(forms)}")
+    return given[0]
+
+
+def _value_list(t: Table, key: str, where: str) -> list:
+    """A non-empty list of scenario values under ``key``."""
+    vals = t.raw(key)
+    if not isinstance(vals, list) or not vals:
+        raise ScenarioError(f"{where}.{key}: must list at least one value")
+    return [_toml_value(v, f"{where}.{key}") for v in vals]
+
+
 def _random_axis(key: str, value, where: str) -> Axis:
     tokens = parse_key(key, where)
     t = Table(value, where)
     mode = t.string("set", _MODES, "value")
-    forms = [f for f in ("uniform", "log_uniform", "choice") if t.has(f)]
-    if len(forms) != 1:
-        raise ScenarioError(f"{where}: give exactly one of uniform, log_uniform, choice")
-    form = forms[0]
+    form = _one_form(t, ("uniform", "log_uniform", "choice"), where)
     if form == "choice":
-        vals = t.raw("choice")
-        if not isinstance(vals, list) or not vals:
-            raise ScenarioError(f"{where}.choice: must list at least one value")
-        bounds = [_toml_value(v, f"{where}.choice") for v in vals]
+        bounds = _value_list(t, "choice", where)
     else:
         a = t.array(form, (2,))
         if not a[0] < a[1]:
@@ -274,21 +277,6 @@ def _scenes(t: Table, base: dict) -> Scenes:
     clearance = t.number("clearance", 0.0, minimum=0.0)
     t.done()
     return Scenes(k, blo, bhi, vlo, vhi, speed, clearance)
-
-
-def read_toml(path: Path, what: str) -> dict:
-    try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{what} file not found: {path}") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{what} path is a directory: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path.name}: not valid TOML ({exc})") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{path.name}: not a UTF-8 text file") from None
-    except OSError as exc:
-        raise ScenarioError(f"cannot read {what} {path}: {exc.strerror}") from None
 
 
 def parse_sweep(path: str | Path) -> SweepSpec:
