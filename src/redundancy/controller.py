@@ -256,8 +256,9 @@ class Controller:
 
     def _compile_now(self) -> None:
         """Compile (or load) the step kernel with a throw-away copy of the buffers."""
+        _warmup.distance_ready()  # the child compiling the distance kernel, if any
         buf, idx = self._buf.copy(), self._idx.copy()
-        _step_kernel(buf, idx, np.ascontiguousarray(self.robot.home, dtype=float), 0.0)
+        _step_kernel(buf, idx, np.array(self.robot.home, dtype=float), 0.0)  # writable, as in step
         _warmup.done()
 
     def _pack(self, segments: np.ndarray, obst: np.ndarray) -> None:

@@ -46,8 +46,10 @@ def crossing_scene(
     the arm, clear of every body by its SOI and 5 cm more, and reaches that point at mid-run
     (``duration`` = 2 approach / speed unless given, s), moving at a speed drawn in
     ``speed`` (m/s); the pose is held with the README's weights."""
+    from .compiled import warmup
     from .compiled.distance import prim_distance
 
+    warmup.distance_ready()
     rng = np.random.default_rng(seed)
     q0 = robot.home
     T0 = robot.fk(q0)

@@ -89,9 +89,7 @@ class Robot:
                 f"joint_types must list 'revolute' or 'prismatic' for each of the {n} joints"
             )
         object.__setattr__(self, "joint_types", jt)
-        object.__setattr__(
-            self, "jtype", np.array([1.0 if x == "prismatic" else 0.0 for x in jt])
-        )
+        object.__setattr__(self, "jtype", np.array([1.0 if x == "prismatic" else 0.0 for x in jt]))
         for nm in ("P", "axes", "home"):
             if not np.all(np.isfinite(getattr(self, nm))):
                 raise ModelError(f"{nm}: must be finite")
@@ -136,6 +134,9 @@ class Robot:
         m = self.bodies.shape[0]
         if self.self_pairs.size and (self.self_pairs.min() < 0 or self.self_pairs.max() >= m):
             raise ModelError(f"self_pairs: index a body outside 0..{m - 1}")
+        # frozen before the first kinematics call: the kernels then see one array type
+        for arr in (self.P, self.axes, self.lower, self.upper, self.velocity, self.home):
+            arr.setflags(write=False)
         if self.characteristic_length <= 0.0:
             # Default: mean distance between consecutive joint origins at home, a length
             # of the arm's own scale.
@@ -144,8 +145,6 @@ class Robot:
             object.__setattr__(self, "characteristic_length", float(max(steps.mean(), 1e-3)))
         if not self.joint_names:
             object.__setattr__(self, "joint_names", tuple(f"q{i + 1}" for i in range(n)))
-        for arr in (self.P, self.axes, self.lower, self.upper, self.velocity, self.home):
-            arr.setflags(write=False)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -236,7 +235,8 @@ class Robot:
         about its z axis (for DH arms); the last is the end-effector frame.
         """
         F = np.empty((self.n + 1, 4, 4))
-        ck.frames_into(self.P, self.axes, self.jtype, self._q(q), F, np.empty((4, 4)))
+        qa = np.array(self._q(q), dtype=np.float64)  # writable, so one compiled signature
+        ck.frames_into(self.P, self.axes, self.jtype, qa, F, np.empty((4, 4)))
         return F
 
     def fk(self, q) -> np.ndarray:
@@ -247,7 +247,8 @@ class Robot:
         """(frames, world axes Z, origins O, end-effector Jacobian J) at a checked ``q``."""
         n = self.n
         F, Z, O, J = np.empty((n + 1, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n))
-        ck.kinematics_into(self.P, self.axes, self.jtype, q, F, np.empty((4, 4)), Z, O, J)
+        qa = np.array(q, dtype=np.float64)  # writable, so one compiled signature
+        ck.kinematics_into(self.P, self.axes, self.jtype, qa, F, np.empty((4, 4)), Z, O, J)
         return F, Z, O, J
 
     def jacobian(self, q) -> np.ndarray:
@@ -265,7 +266,7 @@ class Robot:
         n = self.n
         _, Z, O, _ = self._kinematics(q)
         Jp = np.empty((3, n))
-        ck.point_jacobian_into(Z, O, self.jtype, int(link), p, Jp)
+        ck.point_jacobian_into(Z, O, self.jtype, int(link), np.array(p, dtype=np.float64), Jp)
         return Jp
 
     def bodies_world(self, q) -> np.ndarray:

@@ -4,3 +4,9 @@ Each module here has a plain-numpy twin of the same math in
 :mod:`redundancy.reference`, which the tests compare against.
 Kernels take plain arrays (no Python objects) and allocate nothing.
 """
+
+from . import warmup as _warmup
+
+# First import on a cold cache, with a second core: compile the distance kernel there while
+# this process goes on (see redundancy.compiled.warmup).
+_warmup.start_background()

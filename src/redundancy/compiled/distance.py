@@ -254,7 +254,7 @@ def _seg_seg(p0, p1, q0, q1):
     return s, t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _fallback_normal(d1, d2, dc):
     """Unit normal for swept segments whose cores touch (no closest-point direction).
 
@@ -286,7 +286,7 @@ def _fallback_normal(d1, d2, dc):
     return n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _swept_pair(p0, p1, ra, q0, q1, rb):
     """Segment p0-p1 swept by radius ra vs segment q0-q1 swept by rb: (d, pa, pb, n). Exact."""
     s, t = _seg_seg(p0, p1, q0, q1)
@@ -344,7 +344,7 @@ def _point_cylinder(c, p0, u, length, r):
     return -d_top, _madd(c, d_top, u), u
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sphere_cylinder(c, rs, c0, c1, rc):
     """Sphere (centre c, radius rs) vs cylinder (c0, c1, rc): (d, pa, pb, n). Exact."""
     u, length = _axis(c0, c1)
@@ -489,7 +489,7 @@ def _face_point(p, q, r):
     return m, lp, lq, lr, _dot(x, x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _closest_tetra(a, b, c, d, la, lb, lc, e_abc):
     """Closest point of tetrahedron abcd to the origin: (mask, la, lb, lc, ld).
 
@@ -562,7 +562,7 @@ def _simplex_point(buf, n, off):
     return (x, y, z)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _gjk_reduce(buf, n, vv):
     """Replace the simplex by the smallest sub-simplex holding its point closest to the origin.
 
@@ -714,7 +714,7 @@ def _orient(n, dc):
     return _neg(n) if _dot(n, dc) < 0.0 else n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _epa(ca, ua, hha, ra, cb, ub, hhb, rb, sbuf, ns, scale, dc):
     """Penetration depth of overlapping core cylinders, from the GJK simplex holding 0.
 
@@ -1048,7 +1048,7 @@ def _seg_rim(s0, e, s, cr, u, r):
     return s, p, _madd(cr, r, er)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rim_rim(ca, ua, hha, ra, cb, ub, hhb, rb, n):
     """Rim against rim: Newton on the direction n for w(n) = h'_b(-n) - h'_a(n) parallel to n
     (support points; the maximiser of the concave dual), from the guess n. Returns the last
@@ -1111,7 +1111,7 @@ def _rim_face(ca, ua, hha, ra, cb, ub, hhb, rb, sb):
     return h > 0.0 and _dot(rq, rq) < lim * lim, xa, q
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _end_candidate(pe, sign, e, la, c0, ub, lb, rc):
     """Segment end pe vs the cylinder, closed form: (ok, q). The distance along the segment
     is convex, so the end is the minimum when the segment leaves its closest point q
@@ -1120,7 +1120,7 @@ def _end_candidate(pe, sign, e, la, c0, ub, lb, rc):
     return sign * _dot(e, _sub(qc, pe)) < -1e-9 * la * f, qc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _swept_cylinder_fast(s0, s1, s, p, c0, c1, rc):
     """Certified segment (s0, s1) vs cylinder (c0, c1, rc) when not side to side:
     (ok, d, pa, pb, n) for the cores (the caller adds the capsule radius).
@@ -1201,14 +1201,14 @@ def _cc_candidate(c, a0, a1, ra, b0, b1, rb, s, t, p, q, ua, ub, ca, cb, scale):
     return False, 0.0, xa, xb, ua
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _certified5(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale):
     """:func:`_certified` returning the points too: (ok, d, xa, xb, n)."""
     ok, d, n = _certified(ca, ua, hha, ra, cb, ub, hhb, rb, xa, xb, scale)
     return ok, d, xa, xb, n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _cylinder_cylinder_fast(a0, a1, ra, b0, b1, rb, s, t, p, q):
     """Certified cylinder vs cylinder when the axes' capsules do not touch side to side:
     (ok, d, pa, pb, n). s, t, p, q: the axes' closest parameters and points.
@@ -1326,7 +1326,7 @@ def _axis_capsule(p0, p1, r, c0, c1, rc):
     return ok, d - r, _madd(ps, r, m), pc, m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _cylinder_cylinder(a0, a1, ra, b0, b1, rb):
     """Cylinder (a0, a1, ra > 0) vs cylinder (b0, b1, rb > 0): (d, pa, pb, n)."""
     s, t = _seg_seg(a0, a1, b0, b1)

@@ -53,7 +53,9 @@ def _rotate_about(Ri, a, q, Ro):
 def frames_into(P, axes, jtype, q, F, M):
     """Fill ``F`` (n+1, 4, 4) with the world frames {1}..{n+1}; ``M`` is a 4x4 scratch."""
     n = axes.shape[0]
-    F[0, :, :] = P[0]
+    for r in range(4):  # F[0] = P[0], elementwise: no broadcasting error path to compile
+        for c in range(4):
+            F[0, r, c] = P[0, r, c]
     for i in range(n):
         Fi = F[i]
         if jtype[i] == 1.0:  # prismatic: M = F_i Trans(a_i q_i)

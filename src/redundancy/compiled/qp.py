@@ -49,6 +49,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .views import view2
+
 OPTIMAL = 0
 INFEASIBLE = 1
 MAX_ITER = 2
@@ -162,8 +164,8 @@ def solve_qp(H, g, lbx, ubx, C, lb, ub, m, x, lam, fws, iws, max_iter) -> int:
     if fws.shape[0] < nf or iws.shape[0] < ni:
         return BAD_INPUT
     nn = nv * nv
-    JT = fws[0:nn].reshape((nv, nv))  # J^T: row j is column j of J
-    R = fws[nn : 2 * nn].reshape((nv, nv))  # first L (Cholesky), then R (upper, q x q)
+    JT = view2(fws[0:nn], nv, nv)  # J^T: row j is column j of J
+    R = view2(fws[nn : 2 * nn], nv, nv)  # first L (Cholesky), then R (upper, q x q)
     o = 2 * nn
     d = fws[o : o + nv]
     z = fws[o + nv : o + 2 * nv]

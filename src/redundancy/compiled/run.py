@@ -13,6 +13,7 @@ import numpy as np
 from . import layout as L
 from .motion import move_all
 from .step import I_N, I_O, I_OBST, I_OUT, I_WS, step
+from .views import view2, view3
 
 
 @nb.njit(cache=True)
@@ -25,8 +26,8 @@ def run_chunk(buf, idx, mot, wp, q, k0, m, dt, dsl, rows, frames, obs, crits, tm
     whose status is not 0 is not recorded and ends the chunk (q is then that step's)."""
     n = idx[I_N]
     no = idx[I_O]
-    obst = buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no].reshape((no, L.OBST))
-    F = buf[idx[I_WS] : idx[I_WS] + 16 * (n + 1)].reshape((n + 1, 4, 4))
+    obst = view2(buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no], no, L.OBST)
+    F = view3(buf[idx[I_WS] : idx[I_WS] + 16 * (n + 1)], n + 1, 4, 4)
     o_out = idx[I_OUT]
     cmax = crits.shape[1]
     for s in range(m):
@@ -47,7 +48,10 @@ def run_chunk(buf, idx, mot, wp, q, k0, m, dt, dsl, rows, frames, obs, crits, tm
             for e in range(dsl[c, 1]):
                 row[j] = buf[o_out + n + dsl[c, 0] + e]
                 j += 1
-        frames[s] = F
+        for f in range(F.shape[0]):  # frames[s] = F, elementwise (no broadcasting error path)
+            for r in range(4):
+                for c in range(4):
+                    frames[s, f, r, c] = F[f, r, c]
         for kk in range(no):
             for c in range(8):
                 obs[s, kk, c] = obst[kk, L.O_REAL + c]

@@ -33,6 +33,7 @@ from .stages.obstacles import obstacle_distances, obstacle_rows
 from .stages.pose import pose_rows
 from .stages.self_collision import self_distances, self_rows
 from .stages.solve import solve_limited, solve_wdls
+from .views import view2, view3
 
 # idx layout: sizes, then offsets into buf, then the self pairs, then the QP's int scratch
 I_N, I_M, I_O, I_K, I_S = 0, 1, 2, 3, 4
@@ -66,42 +67,32 @@ def step(buf, idx, q, t):
     no = idx[I_O]
     npair = idx[I_K]
     nseg = idx[I_S]
-    P = buf[idx[I_P] : idx[I_P] + 16 * (n + 1)].reshape((n + 1, 4, 4))
-    axes = buf[idx[I_AXES] : idx[I_AXES] + 3 * n].reshape((n, 3))
-    bodies = buf[idx[I_BODIES] : idx[I_BODIES] + 9 * m].reshape((m, 9))
-    path = buf[idx[I_PATH] : idx[I_PATH] + SEG * nseg].reshape((nseg, SEG))
-    obst = buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no].reshape((no, L.OBST))
+    P = view3(buf[idx[I_P] : idx[I_P] + 16 * (n + 1)], n + 1, 4, 4)
+    axes = view2(buf[idx[I_AXES] : idx[I_AXES] + 3 * n], n, 3)
+    bodies = view2(buf[idx[I_BODIES] : idx[I_BODIES] + 9 * m], m, 9)
+    path = view2(buf[idx[I_PATH] : idx[I_PATH] + SEG * nseg], nseg, SEG)
+    obst = view2(buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no], no, L.OBST)
     prm = buf[idx[I_PRM] : idx[I_PRM] + L.P_SCALARS + L.N_BLOCKS * n]
     ws = buf[idx[I_WS] : idx[I_WS] + L.ws_size(n, m, no, npair)]
     out = buf[idx[I_OUT] : idx[I_OUT] + L.out_size(n, m, no, npair)]
-    pairs = idx[idx[I_PAIRS] : idx[I_PAIRS] + 2 * npair].reshape((npair, 2))
+    pairs = view2(idx[idx[I_PAIRS] : idx[I_PAIRS] + 2 * npair], npair, 2)
     nf, ni = qp_sizes(n, m, no, npair)
     fws = buf[idx[I_QPF] : idx[I_QPF] + nf]
     iws = idx[idx[I_QPI] : idx[I_QPI] + ni]
-    return run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws)
-
-
-@nb.njit(cache=True)
-def run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws):
-    """The step over unpacked arrays (see :func:`step`): cut the workspace, run the stages."""
-    n = axes.shape[0]
-    m = bodies.shape[0]
-    no = obst.shape[0]
-    npair = pairs.shape[0]
-    rcap = L.row_capacity(m, no, npair)
     # --- views into the scratch (the order ws_size counts them in)
+    rcap = L.row_capacity(m, no, npair)
     o_ = 0
-    F = ws[o_ : o_ + 16 * (n + 1)].reshape((n + 1, 4, 4))
+    F = view3(ws[o_ : o_ + 16 * (n + 1)], n + 1, 4, 4)
     o_ += 16 * (n + 1)
-    M = ws[o_ : o_ + 16].reshape((4, 4))
+    M = view2(ws[o_ : o_ + 16], 4, 4)
     o_ += 16
-    J = ws[o_ : o_ + 6 * n].reshape((6, n))
+    J = view2(ws[o_ : o_ + 6 * n], 6, n)
     o_ += 6 * n
-    Z = ws[o_ : o_ + 3 * n].reshape((n, 3))
+    Z = view2(ws[o_ : o_ + 3 * n], n, 3)
     o_ += 3 * n
-    O = ws[o_ : o_ + 3 * n].reshape((n, 3))
+    O = view2(ws[o_ : o_ + 3 * n], n, 3)
     o_ += 3 * n
-    A = ws[o_ : o_ + n * n].reshape((n, n))
+    A = view2(ws[o_ : o_ + n * n], n, n)
     o_ += n * n
     b = ws[o_ : o_ + n]
     o_ += n
@@ -109,7 +100,7 @@ def run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws)
     o_ += n
     x = ws[o_ : o_ + n]
     o_ += n
-    S = ws[o_ : o_ + 36].reshape((6, 6))
+    S = view2(ws[o_ : o_ + 36], 6, 6)
     o_ += 36
     ev = ws[o_ : o_ + 6]
     o_ += 6
@@ -123,20 +114,20 @@ def run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws)
     eo = ws[o_ + 12 : o_ + 15]
     o_ += 24
     o_ += 6 * n
-    W = ws[o_ : o_ + 8 * m].reshape((m, 8))
+    W = view2(ws[o_ : o_ + 8 * m], m, 8)
     o_ += 8 * m
     lbs = ws[o_ : o_ + npair]
     o_ += npair
-    odist = ws[o_ : o_ + L.DREC * m * no].reshape((m * no, L.DREC))
+    odist = view2(ws[o_ : o_ + L.DREC * m * no], m * no, L.DREC)
     o_ += L.DREC * m * no
-    sdist = ws[o_ : o_ + L.DREC * npair].reshape((npair, L.DREC))
+    sdist = view2(ws[o_ : o_ + L.DREC * npair], npair, L.DREC)
     o_ += L.DREC * npair
     lo = ws[o_ : o_ + n]
     hi = ws[o_ + n : o_ + 2 * n]
     o_ += 2 * n
     g = ws[o_ : o_ + n]
     o_ += n
-    C = ws[o_ : o_ + rcap * n].reshape((rcap, n))
+    C = view2(ws[o_ : o_ + rcap * n], rcap, n)
     o_ += rcap * n
     rlo = ws[o_ : o_ + rcap]
     rhi = ws[o_ + rcap : o_ + 2 * rcap]
@@ -147,9 +138,9 @@ def run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws)
     qd = out[:n]
     diag = out[n : n + L.DIAG]
     cmax = L.crit_capacity(n, m, no, npair)
-    crit = out[n + L.DIAG : n + L.DIAG + L.CRIT * cmax].reshape((cmax, L.CRIT))
+    crit = view2(out[n + L.DIAG : n + L.DIAG + L.CRIT * cmax], cmax, L.CRIT)
     o2 = n + L.DIAG + L.CRIT * cmax
-    lim = out[o2 : o2 + L.LIM * (n + rcap)].reshape((n + rcap, L.LIM))
+    lim = view2(out[o2 : o2 + L.LIM * (n + rcap)], n + rcap, L.LIM)
     blk = prm[L.P_SCALARS :]
     jtype = blk[L.B_JTYPE * n : (L.B_JTYPE + 1) * n]
 

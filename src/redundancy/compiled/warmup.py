@@ -1,26 +1,124 @@
-"""First run: numba compiles the control kernels once (about a minute on 2 cores) and caches
-them next to the sources; later runs load them in well under a second. So that a first run
-is not a silent minute, :func:`announce` prints one line to stderr, once per process, when
-the cache of the step kernel is missing, and :func:`done` reports how long it took."""
+"""First run: numba compiles the control kernels once and caches them next to the sources;
+later runs load them in about a second. Two things make the first run bearable:
+
+* :func:`announce` prints one line to stderr, once per process, when the cache of the step
+  kernel is missing, and :func:`done` reports how long the compile took;
+* with a second core, :func:`start_background` (called on ``import redundancy``) compiles
+  the distance kernel (GJK/EPA and the closed-form pairs: about half of the whole compile)
+  in a child process, into the same cache, while this process goes on. Whoever needs the
+  distance kernel first calls :func:`distance_ready`, which meanwhile compiles the step's
+  other leaf kernels (kinematics, linear algebra, the QP solver) here, then waits for the
+  child and loads its result from the cache instead of compiling it a second time.
+
+Our design (numba has no parallel compile); docs/performance.md, "First run", has the
+measurements. ``REDUNDANCY_BACKGROUND_COMPILE=0`` turns the child off.
+"""
 
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 _state = {"announced": False, "t0": 0.0}
+_bg: dict = {"proc": None, "started": False}
+_ENV = "REDUNDANCY_BACKGROUND_COMPILE"
 
 
-def cache_is_cold() -> bool:
-    """True when no cached version of :func:`redundancy.compiled.step.step` exists."""
+def _cached(pattern: str) -> bool:
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
     roots = [Path(__file__).resolve().parent / "__pycache__"]
     if os.environ.get("NUMBA_CACHE_DIR"):
         roots = [Path(os.environ["NUMBA_CACHE_DIR"])]
-    pattern = f"step.step-*.{tag}.nbi"
-    return not any(any(r.rglob(pattern)) for r in roots if r.is_dir())
+    pattern = f"{pattern}-*.{tag}.nbi"
+    return any(any(r.rglob(pattern)) for r in roots if r.is_dir())
+
+
+def cache_is_cold() -> bool:
+    """True when no cached version of :func:`redundancy.compiled.step.step` exists."""
+    return not _cached("step.step")
+
+
+def start_background() -> bool:
+    """Start compiling the distance kernel in a child process when its cache is missing and
+    a second core is there; True when started. Called once, on ``import redundancy``."""
+    if _bg["proc"] is not None or os.environ.get(_ENV, "1") == "0":
+        return False
+    if (os.cpu_count() or 1) < 2 or _cached("distance._pair_distance"):
+        return False
+    env = dict(os.environ, **{_ENV: "0"})  # the child must not start one of its own
+    code = "from redundancy.compiled.warmup import distance_kernel; distance_kernel()"
+    try:
+        _bg["proc"] = subprocess.Popen(
+            [sys.executable, "-c", code],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    except OSError:  # no child processes here: compile in this process when needed
+        return False
+    _bg["started"] = True
+    return True
+
+
+def distance_kernel() -> None:
+    """Compile (or load) the distance kernel: the child's whole job."""
+    import numpy as np
+
+    from .distance import prim_distance
+
+    a = np.array([0.0, 0, 0, 0, 0, 0, 0, 0.1])
+    prim_distance(a, a.copy(), np.zeros(10))
+
+
+def leaf_kernels() -> None:
+    """Compile (or load) the step's leaf kernels other than the distance kernel, with the
+    argument types the step passes them (C-ordered float64 arrays, int64 counts), so the
+    step's own compile finds them done."""
+    import numpy as np
+
+    from .kinematics import kinematics_into, point_row_into
+    from .linalg import cholesky_solve, sym_eigvals
+    from .qp import qp_workspace_size, solve_qp
+
+    n = 2
+    z1, z3 = np.zeros(n), np.zeros((n + 1, 4, 4))
+    P = np.zeros((n + 1, 4, 4))
+    P[:, 0, 0] = P[:, 1, 1] = P[:, 2, 2] = P[:, 3, 3] = 1.0
+    axes = np.zeros((n, 3))
+    axes[:, 2] = 1.0
+    Z, O, J = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((6, n))
+    kinematics_into(P, axes, z1.copy(), z1.copy(), z3, np.zeros((4, 4)), Z, O, J)
+    point_row_into(Z, O, z1.copy(), 1, np.zeros(3), np.array([0.0, 0, 1]), 1.0, z1.copy())
+    sym_eigvals(np.eye(n), z1.copy(), np.zeros(3 * n))
+    cholesky_solve(np.eye(n), np.ones(n), z1.copy())
+    nf, ni = qp_workspace_size(n, 1)
+    solve_qp(
+        np.eye(n), z1.copy(), -np.ones(n), np.ones(n), np.zeros((1, n)), -np.ones(1),
+        np.ones(1), 0, z1.copy(), np.zeros(n + 1), np.zeros(nf), np.zeros(ni, np.int64), 50,
+    )  # fmt: skip
+
+
+def distance_ready() -> None:
+    """Before this process first needs the distance kernel: if the child is compiling it,
+    compile the other leaf kernels meanwhile, then wait for it (at most 10 minutes; past
+    that, or if it failed, this process compiles the kernel itself)."""
+    proc = _bg["proc"]
+    if proc is None:
+        return
+    _bg["proc"] = None
+    try:
+        if proc.poll() is None:
+            leaf_kernels()
+        proc.wait(timeout=600)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    except BaseException:  # Ctrl-C while waiting: do not leave the child behind
+        proc.kill()
+        raise
 
 
 def announce() -> bool:
@@ -30,9 +128,10 @@ def announce() -> bool:
     _state["announced"] = True
     if not cache_is_cold():
         return False
+    cores = "both cores" if _bg["started"] else "one core"
     print(
-        "redundancy: compiling the control kernels (first run only, about a minute on 2 "
-        "cores, longer on a busy machine; later runs start in about a second) ...",
+        f"redundancy: compiling the control kernels (first run only, about a minute on {cores}"
+        ", longer on a busy machine; later runs start in about a second) ...",
         file=sys.stderr,
         flush=True,
     )

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiled import warmup as _warmup
 from ..compiled.distance import OUT_SIZE
 from ..compiled.distance import prim_distance as _prim_distance
 from ..exceptions import InputError
@@ -62,6 +63,7 @@ def distance(a: Primitive, b: Primitive) -> DistanceResult:
     if not isinstance(b, _Shape):
         raise InputError(f"distance: b must be a Sphere, Capsule or Cylinder, got "
                          f"{type(b).__name__}")  # fmt: skip
+    _warmup.distance_ready()
     out = np.empty(OUT_SIZE)
     d = _prim_distance(a._row, b._row, out)
     out.flags.writeable = False

@@ -195,8 +195,10 @@ def _encloses(soi: _Shape, shape: _Shape) -> bool:
     """A necessary test that ``soi`` strictly encloses ``shape``: every sampled surface point
     of ``shape`` lies inside ``soi`` by more than a rounding margin (an SOI equal to or
     smaller than its obstacle fails)."""
+    from ..compiled import warmup
     from ..compiled.distance import prim_distance
 
+    warmup.distance_ready()
     pts = _surface_points(shape)
     tol = 1e-9 * (1.0 + float(np.max(np.abs(pts))))
     out = np.empty(10)

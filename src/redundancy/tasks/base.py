@@ -8,6 +8,7 @@ from typing import Protocol
 import numpy as np
 
 from .._validate import as_array
+from ..compiled import warmup as _warmup
 from ..compiled.distance import prim_distance as _prim_distance
 from ..reference import kinematics as rk
 from ..robot import Robot
@@ -18,6 +19,7 @@ def row_distance(a: np.ndarray, b: np.ndarray):
     and unit direction from a to b. The tasks use the geometry layer's distance kernel
     (itself held to its plain-numpy twin and to coal by tests/test_distance*.py), so that
     holding the compiled step to these tasks tests the step's own math."""
+    _warmup.distance_ready()
     out = np.empty(10)
     h = _prim_distance(a, b, out)
     return h, out[1:4], out[4:7], out[7:10]

@@ -16,7 +16,10 @@ stage              what it adds                                              boo
 
 A stage is a plain ``@njit`` function over arrays cut from the controller's workspace; it
 allocates nothing. A new task or limit is one module here and one call in
-:func:`redundancy.compiled.step.run_stages`. Kinematics lives in
+:func:`redundancy.compiled.step.step`. Stages called once whose callees are big (the
+distance and QP stages, damping) are marked ``inline="always"``: numba then compiles them
+inside the step instead of emitting their whole call tree once more in a library of their
+own (docs/performance.md, "First run"). Kinematics lives in
 :mod:`redundancy.compiled.kinematics`, the distances in :mod:`redundancy.compiled.distance`,
 the QP solver in :mod:`redundancy.compiled.qp`.
 """

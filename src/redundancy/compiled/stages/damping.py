@@ -14,7 +14,7 @@ from .. import layout as L
 from ..linalg import gerschgorin_lower, gram_into, sym_eigvals
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def damping_into(J, prm, blk, A, S, ev, etmp, diag):
     """A += W_v; diagnostics sigma_min, W_v's largest entry and (when asked) cond."""
     n = J.shape[1]

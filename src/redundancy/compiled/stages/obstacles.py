@@ -18,7 +18,7 @@ from ..kinematics import point_row_into
 from .common import add_row, capsule_bound, log_crit, smoothstep, store_distance
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def obstacle_distances(W, obst, prm, dres, odist):
     """Smallest arm-obstacle distance (m), exact below ``P_DEXACT`` (else the capsule bound);
     every pair closer than the obstacle limit's influence distance gets its exact result
@@ -47,7 +47,7 @@ def obstacle_distances(W, obst, prm, dres, odist):
     return dobs
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def obstacle_rows(Z, O, jtype, W, bodies, obst, prm, A, b, r, dres, crit, nact):
     """Add the rows of the body points inside an SOI to A, b (weight 0: measured only).
     Returns the new ``nact`` and the number of rows added."""

@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import layout as L
 from ..pose import desired_into, orientation_error_into
+from ..views import view2
 
 
 @nb.njit(cache=True)
@@ -20,7 +21,7 @@ def pose_rows(F, J, path, t, prm, A, b, diag, vd, wd, xr, eo):
     write the desired pose and the errors (m, rad) into ``diag``."""
     n = J.shape[1]
     pd = diag[L.D_PD : L.D_PD + 3]
-    Rd = diag[L.D_RD : L.D_RD + 9].reshape((3, 3))
+    Rd = view2(diag[L.D_RD : L.D_RD + 9], 3, 3)
     desired_into(path, t, pd, Rd, vd, wd)
     orientation_error_into(F[n, :3, :3], Rd, int(prm[L.P_EFORM]), eo)
     kp = prm[L.P_KP]

@@ -16,7 +16,7 @@ from ..kinematics import point_row_into
 from .common import add_row, capsule_bound, log_crit, smoothstep, store_distance
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def self_distances(W, pairs, prm, lbs, dres, sdist):
     """Smallest self distance (m) among the pairs, exact below ``P_DEXACT``; each pair closer
     than the soft task's margin or the hard limit's influence distance gets its exact result

@@ -18,6 +18,7 @@ import numpy as np
 from .. import layout as L
 from ..linalg import cholesky_solve
 from ..qp import solve_qp
+from ..views import view2
 
 
 @nb.njit(cache=True)
@@ -40,7 +41,7 @@ def solve_wdls(A, b, x, prm, blk, diag):
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def solve_limited(A, b, lo, hi, C, rlo, rhi, nr, x, g, lam, qws, lim, prm, diag, fws, iws):
     """The QP with the hard limits; returns 0, or 1 when A is not positive definite.
 
@@ -78,13 +79,13 @@ def solve_limited(A, b, lo, hi, C, rlo, rhi, nr, x, g, lam, qws, lim, prm, diag,
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _relaxed(A, b, lo, hi, C, rlo, nr, x, lam, qws, lim, prm, fws, iws, it):
     """Re-solve with one slack per row; x gets q_dot. Returns the largest slack (m/s)."""
     n = b.shape[0]
     nv = n + nr
     o = 0
-    H = qws[o : o + nv * nv].reshape((nv, nv))
+    H = view2(qws[o : o + nv * nv], nv, nv)
     o += nv * nv
     g = qws[o : o + nv]
     o += nv
@@ -92,7 +93,7 @@ def _relaxed(A, b, lo, hi, C, rlo, nr, x, lam, qws, lim, prm, fws, iws, it):
     o += nv
     ubx = qws[o : o + nv]
     o += nv
-    C2 = qws[o : o + nr * nv].reshape((nr, nv))
+    C2 = view2(qws[o : o + nr * nv], nr, nv)
     o += nr * nv
     lo2 = qws[o : o + nr]
     o += nr
