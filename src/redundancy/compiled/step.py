@@ -173,7 +173,9 @@ def run_stages(P, axes, bodies, pairs, path, obst, prm, q, t, ws, out, fws, iws)
     if obst_on:
         dobs = obstacle_distances(W, obst, prm, dres, odist)
         if prm[L.P_OON] > 0.0:
-            nact, nob = obstacle_rows(Z, O, jtype, W, bodies, obst, prm, A, b, r, dres, crit, nact)
+            nact, nob = obstacle_rows(
+                Z, O, jtype, W, bodies, obst, prm, A, b, r, dres, crit, nact, odist
+            )
     dself = np.inf
     nse = 0
     if self_on:

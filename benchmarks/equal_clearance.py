@@ -1,0 +1,138 @@
+"""Tracking at equal clearance: our QP mode against mink on the three peer scenes.
+
+    PYTHONPATH=src python benchmarks/equal_clearance.py [--scenes two-balls 16-balls self]
+                                                        [--steps 300] [--skip-mink]
+
+For each scene (benchmarks/_peer_scene.py) mink runs first, as in benchmarks/peers.py (its
+floors: 30 mm to the balls, 10 mm between the arm's bodies). Then our controller runs with
+``solver="qp"`` and its floors d_s set to the clearance mink actually kept (rounded down to
+0.1 mm, never above mink's own floors), in several variants:
+
+* ``peers``: the tasks of peers.py's ``redundancy-qp`` row (soft JLA, self and obstacle
+  tasks in the objective beside the hard limits), gains K = 50 1/s;
+* ``default``: the library's defaults for that controller (``rd.ObstacleTask`` and
+  ``rd.SelfCollisionTask`` with their default weights, i.e. what a user gets);
+* ``no-soft``: the soft collision tasks at weight 0 (the hard dampers alone), JLA kept;
+* ``bare``: no soft collision task and no JLA task (the hard limits alone);
+
+each at K = 50 and K = 100 1/s (dead-beat at dt = 10 ms, as pink/mink's gain 1).
+Quality is measured with the same metrics as peers.py (``_peer_scene.metrics``). A row
+"holds" when its max e_P and e_O are <= mink's, its clearances >= mink's (to 0.1 mm) and
+every joint stays within its speed limit. Prints one table; numbers: docs/peers.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _peer_scene as S  # noqa: E402
+
+import redundancy as rd  # noqa: E402
+
+
+def run(step, scene: S.Scene, steps: int, move=None):
+    n = scene.robot.n
+    qs = np.empty((steps + 1, n))
+    qds = np.empty((steps, n))
+    q = scene.robot.home.copy()
+    qs[0] = q
+    for k in range(steps):
+        if move is not None:
+            move(k * S.DT)
+        qds[k] = step(q, k)
+        q = q + S.DT * qds[k]
+        qs[k + 1] = q
+    return S.metrics(scene, qs, qds)
+
+
+def ours(scene: S.Scene, ds_obs: float, ds_self: float, variant: str, gain: float,
+         xi: float = 0.5):
+    """Our QP controller with floors ds_obs, ds_self (m) and the tasks of ``variant``."""
+    r = scene.robot
+    obstacles = [
+        rd.MovingObstacle(scene.obstacle_rows(0.0)[k], soi_margin=S.INFLUENCE_OBS,
+                          motion=rd.Linear(scene.velocities[k]))
+        for k in range(scene.n_obstacles)
+    ]
+    tasks = [rd.PositionTask(scene.path, gain=gain), rd.OrientationTask(scene.path, gain=gain)]
+    if variant != "bare":
+        tasks.append(rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER, S.W_JL, S.K_JL))
+    if variant == "peers":
+        tasks.append(rd.SelfCollisionTask(S.INFLUENCE_SELF, S.W_SELF, S.K_SELF, "smooth"))
+        tasks.append(rd.ObstacleTask(obstacles, S.W_OBS, S.K_OBS, "smooth"))
+    elif variant == "default":
+        tasks.append(rd.SelfCollisionTask(S.INFLUENCE_SELF))
+        tasks.append(rd.ObstacleTask(obstacles))
+    else:  # the hard dampers alone: the obstacles are known to the limit only
+        tasks.append(rd.ObstacleTask(obstacles, weight=0.0))
+    limits = [
+        rd.JointPositionLimit(),
+        rd.JointVelocityLimit(),
+        rd.ObstacleLimit(safety=ds_obs, influence=ds_obs + S.INFLUENCE_OBS, speed=xi),
+        rd.SelfCollisionLimit(safety=ds_self, influence=max(S.INFLUENCE_SELF, ds_self + 0.02),
+                              speed=xi),
+    ]
+    if not obstacles:
+        tasks = [t for t in tasks if not isinstance(t, rd.ObstacleTask)]
+        limits = [lim for lim in limits if not isinstance(lim, rd.ObstacleLimit)]
+    ctrl = rd.Controller(r, tasks, rd.FixedDamping(S.W_V), solver="qp", limits=limits)
+    ctrl.update_obstacles(0.0)
+    return ctrl
+
+
+def fmt(x: float, e: bool = True) -> str:
+    if not np.isfinite(x):
+        return "—"
+    return f"{x:.2e}" if e else f"{x:.4f}"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scenes", nargs="+", default=list(S.SCENES), choices=list(S.SCENES))
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--variants", nargs="+", default=["peers", "default", "no-soft", "bare"])
+    ap.add_argument("--gains", nargs="+", type=float, default=[50.0, 100.0])
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import peers  # noqa: PLC0415  (mink's runner, only when this script runs)
+
+    print("| scene | run | K 1/s | d_s obs / self mm | max e_P m | max e_O rad | min d_obs m "
+          "| min d_self m | max |q̇|/v | holds |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in args.scenes:
+        scene = S.SCENES[name][1]()
+        mk = peers.Mink(scene, args.steps)
+        mk.reset()
+        m = run(mk.step, scene, args.steps, mk.move_obstacles)
+        dob = m["min_obst_dist"]
+        ds_obs = min(S.CLEAR_OBS, np.floor(dob * 1e4) / 1e4) if np.isfinite(dob) else S.CLEAR_OBS
+        ds_self = min(S.CLEAR_SELF, np.floor(m["min_self_dist"] * 1e4) / 1e4)
+        print(f"| {name} | mink | (1 step) | {S.CLEAR_OBS * 1e3:.0f} / {S.CLEAR_SELF * 1e3:.0f} "
+              f"| {fmt(m['max_pos_err'])} | {fmt(m['max_ori_err'])} | {fmt(dob, False)} "
+              f"| {fmt(m['min_self_dist'], False)} | {m['max_speed_ratio']:.2f} | |")
+        for variant in args.variants:
+            for gain in args.gains:
+                ctrl = ours(scene, ds_obs, ds_self, variant, gain)
+
+                def step(q, k, ctrl=ctrl):
+                    return ctrl.step(q, k * S.DT).copy()
+
+                o = run(step, scene, args.steps, ctrl.update_obstacles)
+                ok = (o["max_pos_err"] <= m["max_pos_err"] and o["max_ori_err"] <= m["max_ori_err"]
+                      and o["max_speed_ratio"] <= 1.0 + 1e-9
+                      and o["min_self_dist"] >= m["min_self_dist"] - 1e-4
+                      and (not np.isfinite(dob) or o["min_obst_dist"] >= dob - 1e-4))
+                print(f"| | {variant} | {gain:.0f} | {ds_obs * 1e3:.1f} / {ds_self * 1e3:.1f} "
+                      f"| {fmt(o['max_pos_err'])} | {fmt(o['max_ori_err'])} "
+                      f"| {fmt(o['min_obst_dist'], False)} | {fmt(o['min_self_dist'], False)} "
+                      f"| {o['max_speed_ratio']:.2f} | {'yes' if ok else 'no'} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
