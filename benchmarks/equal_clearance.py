@@ -15,7 +15,10 @@ floors: 30 mm to the balls, 10 mm between the arm's bodies). Then our controller
 * ``no-soft``: the soft collision tasks at weight 0 (the hard dampers alone), JLA kept;
 * ``bare``: no soft collision task and no JLA task (the hard limits alone);
 
-each at K = 50 and K = 100 1/s (dead-beat at dt = 10 ms, as pink/mink's gain 1).
+at gains K = 50 1/s (the default) or 100 1/s (dead-beat at dt = 10 ms, as pink/mink's
+gain 1), damper speed xi = 0.5 m/s (the default; with d_i - d_s = 50 mm a rate of 10 1/s)
+or 2.5 m/s (50 1/s; mink's limit closes 85 % of the gap per step), and orientation weight
+W_O = 1e3 /rad^2 (the default) or 10 (mink's cost^2 here). ``ROWS`` lists the runs.
 Quality is measured with the same metrics as peers.py (``_peer_scene.metrics``). A row
 "holds" when its max e_P and e_O are <= mink's, its clearances >= mink's (to 0.1 mm) and
 every joint stays within its speed limit. Prints one table; numbers: docs/peers.md.
@@ -50,8 +53,21 @@ def run(step, scene: S.Scene, steps: int, move=None):
     return S.metrics(scene, qs, qds)
 
 
+# (variant, K 1/s, xi m/s, W_O 1/rad^2)
+ROWS = (
+    ("peers", 50.0, 0.5, 1e3),
+    ("peers", 100.0, 0.5, 1e3),
+    ("default", 50.0, 0.5, 1e3),
+    ("no-soft", 50.0, 0.5, 1e3),
+    ("no-soft", 100.0, 0.5, 1e3),
+    ("no-soft", 50.0, 2.5, 1e3),
+    ("no-soft", 50.0, 2.5, 10.0),
+    ("bare", 50.0, 0.5, 1e3),
+)
+
+
 def ours(scene: S.Scene, ds_obs: float, ds_self: float, variant: str, gain: float,
-         xi: float = 0.5):
+         xi: float = 0.5, w_ori: float = 1e3):
     """Our QP controller with floors ds_obs, ds_self (m) and the tasks of ``variant``."""
     r = scene.robot
     obstacles = [
@@ -59,7 +75,8 @@ def ours(scene: S.Scene, ds_obs: float, ds_self: float, variant: str, gain: floa
                           motion=rd.Linear(scene.velocities[k]))
         for k in range(scene.n_obstacles)
     ]
-    tasks = [rd.PositionTask(scene.path, gain=gain), rd.OrientationTask(scene.path, gain=gain)]
+    tasks = [rd.PositionTask(scene.path, gain=gain),
+             rd.OrientationTask(scene.path, weight=w_ori, gain=gain)]
     if variant != "bare":
         tasks.append(rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER, S.W_JL, S.K_JL))
     if variant == "peers":
@@ -95,15 +112,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", nargs="+", default=list(S.SCENES), choices=list(S.SCENES))
     ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--variants", nargs="+", default=["peers", "default", "no-soft", "bare"])
-    ap.add_argument("--gains", nargs="+", type=float, default=[50.0, 100.0])
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import peers  # noqa: PLC0415  (mink's runner, only when this script runs)
 
-    print("| scene | run | K 1/s | d_s obs / self mm | max e_P m | max e_O rad | min d_obs m "
-          "| min d_self m | max |q̇|/v | holds |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| scene | run | K 1/s | xi m/s | W_O | d_s obs / self mm | max e_P m | max e_O rad "
+          "| min d_obs m | min d_self m | max |q̇|/v | holds |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.scenes:
         scene = S.SCENES[name][1]()
         mk = peers.Mink(scene, args.steps)
@@ -112,25 +127,26 @@ def main(argv=None) -> int:
         dob = m["min_obst_dist"]
         ds_obs = min(S.CLEAR_OBS, np.floor(dob * 1e4) / 1e4) if np.isfinite(dob) else S.CLEAR_OBS
         ds_self = min(S.CLEAR_SELF, np.floor(m["min_self_dist"] * 1e4) / 1e4)
-        print(f"| {name} | mink | (1 step) | {S.CLEAR_OBS * 1e3:.0f} / {S.CLEAR_SELF * 1e3:.0f} "
+        print(f"| {name} | mink | (1 step) | | "
+              f"| {S.CLEAR_OBS * 1e3:.0f} / {S.CLEAR_SELF * 1e3:.0f} "
               f"| {fmt(m['max_pos_err'])} | {fmt(m['max_ori_err'])} | {fmt(dob, False)} "
               f"| {fmt(m['min_self_dist'], False)} | {m['max_speed_ratio']:.2f} | |")
-        for variant in args.variants:
-            for gain in args.gains:
-                ctrl = ours(scene, ds_obs, ds_self, variant, gain)
+        for variant, gain, xi, w_ori in ROWS:
+            ctrl = ours(scene, ds_obs, ds_self, variant, gain, xi, w_ori)
 
-                def step(q, k, ctrl=ctrl):
-                    return ctrl.step(q, k * S.DT).copy()
+            def step(q, k, ctrl=ctrl):
+                return ctrl.step(q, k * S.DT).copy()
 
-                o = run(step, scene, args.steps, ctrl.update_obstacles)
-                ok = (o["max_pos_err"] <= m["max_pos_err"] and o["max_ori_err"] <= m["max_ori_err"]
-                      and o["max_speed_ratio"] <= 1.0 + 1e-9
-                      and o["min_self_dist"] >= m["min_self_dist"] - 1e-4
-                      and (not np.isfinite(dob) or o["min_obst_dist"] >= dob - 1e-4))
-                print(f"| | {variant} | {gain:.0f} | {ds_obs * 1e3:.1f} / {ds_self * 1e3:.1f} "
-                      f"| {fmt(o['max_pos_err'])} | {fmt(o['max_ori_err'])} "
-                      f"| {fmt(o['min_obst_dist'], False)} | {fmt(o['min_self_dist'], False)} "
-                      f"| {o['max_speed_ratio']:.2f} | {'yes' if ok else 'no'} |")
+            o = run(step, scene, args.steps, ctrl.update_obstacles)
+            ok = (o["max_pos_err"] <= m["max_pos_err"] and o["max_ori_err"] <= m["max_ori_err"]
+                  and o["max_speed_ratio"] <= 1.0 + 1e-9
+                  and o["min_self_dist"] >= m["min_self_dist"] - 1e-4
+                  and (not np.isfinite(dob) or o["min_obst_dist"] >= dob - 1e-4))
+            print(f"| | {variant} | {gain:.0f} | {xi:g} | {w_ori:g} "
+                  f"| {ds_obs * 1e3:.1f} / {ds_self * 1e3:.1f} "
+                  f"| {fmt(o['max_pos_err'])} | {fmt(o['max_ori_err'])} "
+                  f"| {fmt(o['min_obst_dist'], False)} | {fmt(o['min_self_dist'], False)} "
+                  f"| {o['max_speed_ratio']:.2f} | {'yes' if ok else 'no'} |")
     return 0
 
 
