@@ -10,8 +10,9 @@ floors: 30 mm to the balls, 10 mm between the arm's bodies). Then our controller
 
 * ``peers``: the tasks of peers.py's ``redundancy-qp`` row (soft JLA, self and obstacle
   tasks in the objective beside the hard limits), gains K = 50 1/s;
-* ``default``: the library's defaults for that controller (``rd.ObstacleTask`` and
-  ``rd.SelfCollisionTask`` with their default weights, i.e. what a user gets);
+* ``default``: ``rd.ObstacleTask`` and ``rd.SelfCollisionTask`` given no weight, i.e. what
+  a user gets: under their hard dampers the QP mode weighs them 0
+  (``redundancy.solver.qp_tasks``; before 2026-12-18 they got 1e4 /m^2);
 * ``no-soft``: the soft collision tasks at weight 0 (the hard dampers alone), JLA kept;
 * ``bare``: no soft collision task and no JLA task (the hard limits alone);
 

@@ -499,3 +499,48 @@ def test_qp_step_allocates_nothing_even_when_relaxed(tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     one, many = map(int, out.stdout.strip().splitlines()[-1].split())
     assert many == one <= 4
+
+
+def test_collision_tasks_given_no_weight_are_off_under_their_dampers():
+    """QP mode: an ObstacleTask / SelfCollisionTask given no weight is weighed 0 where its
+    hard damper is on, in the compiled step and in the numpy reference alike; a weight
+    given, WDLS, or QP without that damper keeps DEFAULT_WEIGHT."""
+    from redundancy.compiled import layout as L
+    from redundancy.solver import qp_tasks
+
+    robot = rd.robots.panda()
+    scene = crossing_scene(robot, 3, speed=(0.2, 0.3))
+    ball = scene.obstacle
+    pose = scene.tasks[:2]
+    free = [*pose, rd.ObstacleTask([ball], schedule="smooth"), rd.SelfCollisionTask(0.04)]
+    given = [*pose, rd.ObstacleTask([ball], weight=1e4, schedule="smooth"),
+             rd.SelfCollisionTask(0.04, weight=1e4)]  # fmt: skip
+    assert free[2].weight == given[2].weight == 1e4 and free[3].weight == 1e4
+    assert not free[2].weight_given and given[2].weight_given and not free[3].weight_given
+
+    def weights(tasks, **kw):
+        c = rd.Controller(robot, tasks, rd.FixedDamping(1.0), **kw)
+        return float(c.prm[L.P_OW]), float(c.prm[L.P_SW])
+
+    assert weights(free, solver="qp") == (0.0, 0.0)  # default limits: both dampers
+    assert weights(given, solver="qp") == (1e4, 1e4)
+    assert weights(free) == (1e4, 1e4)  # WDLS
+    assert weights(free, solver="qp", limits=[JointPositionLimit(), SelfCollisionLimit()]) == (
+        1e4, 0.0)  # fmt: skip
+    kinds = [type(t) for t in qp_tasks(free, [ObstacleLimit()])]
+    assert kinds == [type(t) for t in free]
+    assert [t.weight for t in qp_tasks(free, [ObstacleLimit()])[2:]] == [0.0, 1e4]
+    # the compiled step and the reference weigh them alike, and differently from the given
+    worst, _, rows = _run_against_reference(robot, free, ALL, 100)
+    assert worst < 1e-7 and rows > 10
+    cf = rd.Controller(robot, free, rd.FixedDamping(1.0), solver="qp", limits=ALL)
+    cg = rd.Controller(robot, given, rd.FixedDamping(1.0), solver="qp", limits=ALL)
+    q = robot.home.copy()
+    differ = 0.0
+    for k in range(100):
+        for c in (cf, cg):
+            c.update_obstacles(0.01 * k)
+        a, b = cf.step(q, 0.01 * k).copy(), cg.step(q, 0.01 * k).copy()
+        differ = max(differ, float(np.max(np.abs(a - b))))
+        q += 0.01 * a
+    assert differ > 1e-6

@@ -119,7 +119,9 @@ class Controller:
         solver: "wdls" (the book: q_dot = A^-1 b, eq. 3.3.7) or "qp": the same objective
             1/2 q_dot^T A q_dot - b^T q_dot under hard ``limits``
             (:mod:`redundancy.limits`), relaxed by the least amount and reported
-            (``value("relaxed")``) only when they cannot all hold.
+            (``value("relaxed")``) only when they cannot all hold. An ObstacleTask or
+            SelfCollisionTask given no weight is weighed 0 where its hard damper is among
+            the limits (:func:`redundancy.solver.qp_tasks`); a weight given is kept.
         limits: the hard limits of the "qp" solver, at most one of each kind; None takes
             :func:`redundancy.limits.default_limits` (joint position and speed limits,
             collision limits for the obstacles and the self pairs).
@@ -237,6 +239,11 @@ class Controller:
             if limits is None:
                 limits = default_limits(robot, bool(ob is not None and ob.obstacles))
             obstacles = self._pack_limits(prm, blk, limits, ob)
+            # a collision task given no weight is off where its hard damper is on (qp_tasks)
+            if ob is not None and not ob.weight_given and prm[L.P_LOON] > 0.0:
+                prm[L.P_OW] = 0.0
+            if sc is not None and not sc.weight_given and prm[L.P_LSON] > 0.0:
+                prm[L.P_SW] = 0.0
             if ob is None and obstacles:
                 self.obstacle_task = ObstacleTask(obstacles, weight=0.0)
                 ob = self.obstacle_task

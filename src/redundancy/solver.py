@@ -101,9 +101,33 @@ def solve_limited(
     return y[:n], np.concatenate([jrel, np.maximum(y[n:], 0.0)])
 
 
+def qp_tasks(tasks, limits) -> list:
+    """The tasks as the QP mode weighs them: an :class:`~redundancy.ObstacleTask` or
+    :class:`~redundancy.SelfCollisionTask` given no weight gets weight 0 when the matching
+    hard limit (:class:`~redundancy.ObstacleLimit`, :class:`~redundancy.SelfCollisionLimit`)
+    is among ``limits``: the damper keeps the clearance, and the soft rows would only pull
+    against tracking (benchmarks/equal_clearance.py). A weight given is kept."""
+    import dataclasses
+
+    from .limits import ObstacleLimit, SelfCollisionLimit
+    from .tasks import ObstacleTask, SelfCollisionTask
+
+    kinds = {type(lim) for lim in limits}
+    out = []
+    for task in tasks:
+        hard = (isinstance(task, ObstacleTask) and ObstacleLimit in kinds) or (
+            isinstance(task, SelfCollisionTask) and SelfCollisionLimit in kinds
+        )
+        if hard and not task.weight_given:
+            task = dataclasses.replace(task, weight=0.0)
+        out.append(task)
+    return out
+
+
 def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None, obst=None):
     """The QP of one step in plain numpy: (A, b, lo, hi, C, c_lo, joint relaxations) for
-    minimise 1/2 x^T A x - b^T x s.t. lo <= x <= hi, C x >= c_lo."""
+    minimise 1/2 x^T A x - b^T x s.t. lo <= x <= hi, C x >= c_lo (the tasks weighed as
+    :func:`qp_tasks` says)."""
     from .limits import (
         JointAccelerationLimit,
         JointPositionLimit,
@@ -117,7 +141,7 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
 
     robot = config.robot
     n = robot.n
-    A, b, _ = assemble(config, tasks, damping, t)
+    A, b, _ = assemble(config, qp_tasks(tasks, limits), damping, t)
     qd_prev = np.zeros(n) if qd_prev is None else np.asarray(qd_prev, float)
     by = {type(lim): lim for lim in limits}
     pos = by.get(JointPositionLimit)

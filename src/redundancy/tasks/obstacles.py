@@ -84,6 +84,9 @@ class MovingObstacle:
         return real, soi, self.motion.velocity(t)
 
 
+DEFAULT_WEIGHT = 1e4  # W_c (1/m^2) of an ObstacleTask given no weight (see ObstacleTask)
+
+
 @dataclass(eq=False)
 class ObstacleTask:
     """Keep every arm body out of each obstacle's SOI.
@@ -91,15 +94,19 @@ class ObstacleTask:
     Args:
         obstacles: list of :class:`MovingObstacle`.
         weight: W_c (1/m^2, >= 0); a weight in the book's millimetre units converts as
-            W[SI] = 1e6 W[mm] (docs/scenarios.md).
+            W[SI] = 1e6 W[mm] (docs/scenarios.md). Not given: ``DEFAULT_WEIGHT`` (1e4), except
+            under ``solver="qp"`` with an :class:`~redundancy.ObstacleLimit`, where the hard
+            damper keeps the clearance and the default is 0 (the soft rows would only pull
+            against tracking; docs/design.md, "Choosing weights"). ``weight_given`` says which.
         gain: K_c (1/s).
         schedule: ``"fixed"`` or ``"smooth"`` (see :mod:`redundancy.tasks.schedule`).
     """
 
     obstacles: list
-    weight: float = 1e4
+    weight: float | None = None
     gain: float = 1.0
     schedule: str = "fixed"
+    weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
         if isinstance(self.obstacles, MovingObstacle):
@@ -112,6 +119,9 @@ class ObstacleTask:
         self.obstacles = [
             ob if isinstance(ob, MovingObstacle) else MovingObstacle(ob) for ob in self.obstacles
         ]
+        self.weight_given = self.weight is not None
+        if self.weight is None:
+            self.weight = DEFAULT_WEIGHT
         self.weight = as_scalar(self.weight, "obstacle weight", minimum=0.0)
         self.gain = as_scalar(self.gain, "obstacle gain", minimum=0.0)
         if self.weight > 0.0:

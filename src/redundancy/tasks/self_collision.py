@@ -11,7 +11,7 @@ Weight 1/m^2, gain 1/s, distances m.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,6 +20,8 @@ from ..exceptions import InputError
 from .base import Configuration, TaskTerms, row_distance
 from .schedule import SCHEDULES, smoothstep
 
+DEFAULT_WEIGHT = 1e4  # W_s (1/m^2) of a SelfCollisionTask given no weight (see the class)
+
 
 @dataclass(eq=False)
 class SelfCollisionTask:
@@ -27,18 +29,24 @@ class SelfCollisionTask:
 
     Args:
         margin: influence distance d_s (m), > 0.
-        weight: W_s (1/m^2).
+        weight: W_s (1/m^2). Not given: ``DEFAULT_WEIGHT`` (1e4), except under
+            ``solver="qp"`` with a :class:`~redundancy.SelfCollisionLimit`, where the default
+            is 0 (the hard damper keeps the clearance). ``weight_given`` says which.
         gain: K_s (1/s).
         schedule: ``"fixed"`` or ``"smooth"``.
     """
 
     margin: float = 0.05
-    weight: float = 1e4
+    weight: float | None = None
     gain: float = 1.0
     schedule: str = "smooth"
+    weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
         self.margin = as_scalar(self.margin, "self-collision margin", positive=True)
+        self.weight_given = self.weight is not None
+        if self.weight is None:
+            self.weight = DEFAULT_WEIGHT
         self.weight = as_scalar(self.weight, "self-collision weight", minimum=0.0)
         self.gain = as_scalar(self.gain, "self-collision gain", minimum=0.0)
         if not isinstance(self.schedule, str) or self.schedule not in SCHEDULES:
