@@ -206,6 +206,24 @@ def ours_qp_controller(scene: Scene) -> rd.Controller:
     )
 
 
+def ours_qp_hard_controller(scene: Scene) -> rd.Controller:
+    """As :func:`ours_qp_controller`, but the soft obstacle and self-collision tasks are
+    given no weight: under their hard dampers the QP mode then weighs them 0
+    (``redundancy.solver.qp_tasks``), so collisions are left to the dampers alone."""
+    qp = ours_qp_controller(scene)
+    tasks = [
+        rd.ObstacleTask(t.obstacles, gain=t.gain, schedule=t.schedule)
+        if isinstance(t, rd.ObstacleTask)
+        else rd.SelfCollisionTask(t.margin, gain=t.gain, schedule=t.schedule)
+        if isinstance(t, rd.SelfCollisionTask)
+        else t
+        for t in qp.tasks
+    ]
+    return rd.Controller(
+        scene.robot, tasks, qp.damping, diagnostics=False, solver="qp", limits=qp.limits
+    )
+
+
 # ---------------------------------------------------------------- helpers
 def capsule_frame(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(R, centre, length) of a capsule whose local z axis runs from p0 to p1."""

@@ -89,6 +89,18 @@ class OursQP(Ours):
         self.ctrl.update_obstacles(0.0)
 
 
+class OursQPHard(OursQP):
+    """The QP row with the soft collision tasks given no weight: the dampers alone."""
+
+    name = "redundancy-qp/hard"
+
+    def __init__(self, scene: S.Scene):
+        self.scene = scene
+        self.ctrl = S.ours_qp_hard_controller(scene)
+        self.ctrl.update_obstacles(0.0)
+        self.ctrl.step(scene.robot.home.copy(), 0.0)
+
+
 class OursMove(Ours):
     """Ours, obstacles fed as a sensor would: ``move_obstacle(k, position, velocity)``."""
 
@@ -231,6 +243,7 @@ RUNNERS = [
     RunnerSpec("redundancy/diag", (), lambda scene, steps, args: OursDiag(scene)),
     RunnerSpec("redundancy/move", (), lambda scene, steps, args: OursMove(scene)),
     RunnerSpec("redundancy-qp", (), lambda scene, steps, args: OursQP(scene)),
+    RunnerSpec("redundancy-qp/hard", (), lambda scene, steps, args: OursQPHard(scene)),
     RunnerSpec("pink", ("pink", "qpsolvers", "daqp"),
                lambda scene, steps, args: Pink(scene, steps), "pink"),
     RunnerSpec("pink-8", ("pink", "qpsolvers", "daqp"),
