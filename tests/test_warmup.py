@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -73,3 +74,30 @@ def test_no_child_when_turned_off_or_cached():
     assert not warmup.start_background()  # the kernel is cached now: nothing to start
     warmup.distance_ready()  # no child: returns at once
     assert warmup._bg["proc"] is None
+
+
+def test_kernels_cached_from_older_sources_are_dropped(tmp_path):
+    """A cached kernel holds its callees from other files, which numba does not re-check:
+    any change of the compiled layer's sources empties the cache (once)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), REDUNDANCY_BACKGROUND_COMPILE="0")
+    code = (
+        "from redundancy.compiled import warmup as w; d = w._cache_dirs(); "
+        "print(d[0], d[1], w.drop_stale_caches())"
+    )
+
+    def run() -> list[str]:
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=120)  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        return out.stdout.split()
+
+    top, stages, _ = run()  # the import itself stamped the (empty) cache
+    stale = [Path(top) / "step.step-57.py311.nbi", Path(stages) / "pose.pose_rows-9.py311.nbc"]
+    for f in stale:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text("old")
+    assert run()[2] == "0" and all(f.exists() for f in stale)  # same sources: kept
+    (Path(top) / "redundancy-sources.sha1").write_text("an older version")
+    assert run()[2] == "0"  # the import dropped them before the call
+    assert not any(f.exists() for f in stale)
+    assert (Path(top) / "redundancy-sources.sha1").read_text() == warmup.sources_stamp()

@@ -7,6 +7,7 @@ Kernels take plain arrays (no Python objects) and allocate nothing.
 
 from . import warmup as _warmup
 
-# First import on a cold cache, with a second core: compile the distance kernel there while
-# this process goes on (see redundancy.compiled.warmup).
+# First import: drop kernels cached from older sources, then, on a cold cache with a second
+# core, compile the distance kernel there while this process goes on (compiled.warmup).
+_warmup.drop_stale_caches()
 _warmup.start_background()

@@ -16,6 +16,7 @@ measurements. ``REDUNDANCY_BACKGROUND_COMPILE=0`` turns the child off.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -27,13 +28,61 @@ _bg: dict = {"proc": None, "started": False}
 _ENV = "REDUNDANCY_BACKGROUND_COMPILE"
 
 
+_HERE = Path(__file__).resolve().parent
+
+
+def _cache_dirs() -> list[Path]:
+    """Where numba keeps this package's kernels: ``__pycache__`` beside the sources, or the
+    mirror of the source folders under ``NUMBA_CACHE_DIR``."""
+    dirs = [_HERE, _HERE / "stages"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        root = Path(os.environ["NUMBA_CACHE_DIR"])
+        return [root / str(d).lstrip(os.sep) for d in dirs]
+    return [d / "__pycache__" for d in dirs]
+
+
+def sources_stamp() -> str:
+    """A hash of every source file of the compiled layer."""
+    h = hashlib.sha1()
+    for f in sorted(_HERE.rglob("*.py")):
+        h.update(f.relative_to(_HERE).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def drop_stale_caches() -> int:
+    """Delete the cached kernels when any source of the compiled layer changed since they
+    were written; returns how many files went. numba re-checks a kernel's own file only, but
+    a kernel's cached code holds its callees, inlined or linked, from other files too: after
+    an edit of (or an update to) ``distance.py`` the cached step would still run the old
+    distances. Called on ``import redundancy``; a few milliseconds."""
+    stamp = sources_stamp()
+    dirs = _cache_dirs()
+    mark = dirs[0] / "redundancy-sources.sha1"
+    try:
+        if mark.read_text() == stamp:
+            return 0
+    except OSError:
+        pass
+    gone = 0
+    for d in dirs:
+        for f in [*d.glob("*.nbi"), *d.glob("*.nbc")]:
+            try:
+                f.unlink()
+                gone += 1
+            except OSError:
+                pass
+    try:
+        dirs[0].mkdir(parents=True, exist_ok=True)
+        mark.write_text(stamp)
+    except OSError:  # a read-only install: numba then has no cache here either
+        pass
+    return gone
+
+
 def _cached(pattern: str) -> bool:
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    roots = [Path(__file__).resolve().parent / "__pycache__"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        roots = [Path(os.environ["NUMBA_CACHE_DIR"])]
-    pattern = f"{pattern}-*.{tag}.nbi"
-    return any(any(r.rglob(pattern)) for r in roots if r.is_dir())
+    return any(any(d.glob(f"{pattern}-*.{tag}.nbi")) for d in _cache_dirs() if d.is_dir())
 
 
 def cache_is_cold() -> bool:
