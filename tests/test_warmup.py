@@ -42,6 +42,7 @@ COLD_RUN = textwrap.dedent(
     print(json.dumps({"started": started, "hits": sum(st.cache_hits.values()),
                       "misses": sum(st.cache_misses.values()), "leaves": leaves,
                       "left": warmup._bg["proc"] is not None,
+                      "cold_after": warmup.cache_is_cold(),
                       "finite": bool(np.all(np.isfinite(q)))}))
     """
 )
@@ -63,6 +64,11 @@ def test_cold_cache_compiles_the_distance_kernel_in_a_child(tmp_path):
     assert all(v == 1 for v in res["leaves"].values()), res["leaves"]
     assert not res["left"] and res["finite"]
     assert "compiling the control kernels" in run.stderr
+    # warmup finds what numba wrote (its own locator): a second run starts no child
+    assert not res["cold_after"], "the step's cache was written where warmup does not look"
+    code = "from redundancy.compiled import warmup as w; print(w._bg['started'], w.cache_is_cold())"
+    again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert again.returncode == 0 and again.stdout.split() == ["False", "False"], again
 
 
 def test_no_child_when_turned_off_or_cached():

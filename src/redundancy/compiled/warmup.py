@@ -32,13 +32,30 @@ _HERE = Path(__file__).resolve().parent
 
 
 def _cache_dirs() -> list[Path]:
-    """Where numba keeps this package's kernels: ``__pycache__`` beside the sources, or the
-    mirror of the source folders under ``NUMBA_CACHE_DIR``."""
-    dirs = [_HERE, _HERE / "stages"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        root = Path(os.environ["NUMBA_CACHE_DIR"])
-        return [root / str(d).lstrip(os.sep) for d in dirs]
-    return [d / "__pycache__" for d in dirs]
+    """Where numba keeps this package's kernels, asked of numba's own cache locator (the
+    ``__pycache__`` beside the sources, ``NUMBA_CACHE_DIR``, or a user-wide folder when the
+    install is read-only): the layer's folder and its ``stages`` folder."""
+    from .stages import _locate as stages_probe
+
+    dirs = []
+    for probe, folder in ((_locate, _HERE), (stages_probe, _HERE / "stages")):
+        try:
+            from numba.core.caching import CacheImpl
+
+            for cls in CacheImpl._locator_classes:  # numba's own order
+                loc = cls.from_function(probe, str(folder / "__init__.py"))
+                if loc is not None:
+                    dirs.append(Path(loc.get_cache_path()))
+                    break
+            else:
+                dirs.append(folder / "__pycache__")
+        except Exception:  # a numba without this (private) API: its default layout
+            dirs.append(folder / "__pycache__")
+    return dirs
+
+
+def _locate() -> None:
+    """A plain function of this folder: numba's locator is asked where its kernels go."""
 
 
 def sources_stamp() -> str:

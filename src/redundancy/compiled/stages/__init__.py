@@ -23,3 +23,8 @@ own (docs/performance.md, "First run"). Kinematics lives in
 :mod:`redundancy.compiled.kinematics`, the distances in :mod:`redundancy.compiled.distance`,
 the QP solver in :mod:`redundancy.compiled.qp`.
 """
+
+
+def _locate() -> None:
+    """A plain function of this folder: numba's cache locator is asked where the stages'
+    kernels go (compiled.warmup)."""
