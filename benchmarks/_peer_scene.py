@@ -185,9 +185,11 @@ def ours_controller(scene: Scene, *, diagnostics: bool = False) -> rd.Controller
 
 def ours_qp_controller(scene: Scene) -> rd.Controller:
     """The same tasks under hard limits (``solver="qp"``), with the library's default pose
-    weights and gains (W_P = 1e7, W_O = 1e3, K = 50): joint position and speed limits, and
-    velocity dampers keeping the clearances that pink and mink keep as floors (CLEAR_OBS,
-    CLEAR_SELF), active from the same influence distances."""
+    weights and gains (W_P = 1e7, W_O = 1e3, K = min(100, 1/dt) = 100 1/s): joint position
+    and speed limits, and velocity dampers keeping the clearances that pink and mink keep as
+    floors (CLEAR_OBS, CLEAR_SELF), active from the same influence distances, at the
+    library's default damper rates (20 and 25 1/s of the gap; before 2026-12-18: K = 50 and
+    xi = 0.5 m/s)."""
     soft = ours_controller(scene)
     tasks = [  # the library's defaults for the pose (docs/design.md, "Choosing weights")
         rd.PositionTask(scene.path) if isinstance(t, rd.PositionTask)
@@ -198,8 +200,8 @@ def ours_qp_controller(scene: Scene) -> rd.Controller:
     limits = [
         rd.JointPositionLimit(),
         rd.JointVelocityLimit(),
-        rd.ObstacleLimit(safety=CLEAR_OBS, influence=CLEAR_OBS + INFLUENCE_OBS, speed=0.5),
-        rd.SelfCollisionLimit(safety=CLEAR_SELF, influence=INFLUENCE_SELF, speed=0.5),
+        rd.ObstacleLimit(safety=CLEAR_OBS, influence=CLEAR_OBS + INFLUENCE_OBS),
+        rd.SelfCollisionLimit(safety=CLEAR_SELF, influence=INFLUENCE_SELF),
     ]
     return rd.Controller(
         scene.robot, tasks, soft.damping, diagnostics=False, solver="qp", limits=limits

@@ -309,8 +309,9 @@ def test_fig3_17_w1e5_collides_in_wdls_not_in_qp(runs):
 
 
 def test_readme_example_avoids_the_ball():
-    """The README's Python example with solver='qp': the clearance over the whole run stays
-    positive (WDLS with the same weights goes about 50 mm into the ball)."""
+    """The README's Python example (the library's defaults) with solver='qp': the clearance
+    over the whole run stays within 1 mm of the 10 mm floor, every joint within its speed
+    limit (WDLS, same code, goes about 70 mm into the ball, too fast)."""
     robot = rd.robots.panda()
     T0 = robot.fk(robot.home)
     path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.1, 0.2, -0.1], T0[:3, :3], 2.0)
@@ -322,11 +323,11 @@ def test_readme_example_avoids_the_ball():
         ctrl = rd.Controller(
             robot,
             [
-                rd.PositionTask(path, weight=1e7, gain=50.0),
-                rd.OrientationTask(path, weight=1e3, gain=50.0),
-                rd.JointLimitTask(robot.lower, robot.upper, buffer=0.15, weight=1e3),
-                rd.ObstacleTask([ball], weight=1e4, schedule="smooth"),
-                rd.SelfCollisionTask(margin=0.04, weight=1e4),
+                rd.PositionTask(path),
+                rd.OrientationTask(path),
+                rd.JointLimitTask(robot.lower, robot.upper, buffer=0.15),
+                rd.ObstacleTask([ball], schedule="smooth"),
+                rd.SelfCollisionTask(margin=0.04),
             ],
             rd.VariableDamping(gain=0.5, maximum=20.0),
             solver=solver,

@@ -119,9 +119,10 @@ class Controller:
         solver: "wdls" (the book: q_dot = A^-1 b, eq. 3.3.7) or "qp": the same objective
             1/2 q_dot^T A q_dot - b^T q_dot under hard ``limits``
             (:mod:`redundancy.limits`), relaxed by the least amount and reported
-            (``value("relaxed")``) only when they cannot all hold. An ObstacleTask or
-            SelfCollisionTask given no weight is weighed 0 where its hard damper is among
-            the limits (:func:`redundancy.solver.qp_tasks`); a weight given is kept.
+            (``value("relaxed")``) only when they cannot all hold. An ObstacleTask,
+            SelfCollisionTask or JointLimitTask given no weight is weighed 0 where its hard
+            limit is among the limits (:func:`redundancy.solver.qp_tasks`); a weight given
+            is kept.
         limits: the hard limits of the "qp" solver, at most one of each kind; None takes
             :func:`redundancy.limits.default_limits` (joint position and speed limits,
             collision limits for the obstacles and the self pairs).
@@ -178,6 +179,7 @@ class Controller:
         )
         prm = np.zeros(L.P_SCALARS + L.N_BLOCKS * n)
         blk = prm[L.P_SCALARS :].reshape(L.N_BLOCKS, n)
+        self._pose_tasks = (pos, ori)
         if pos is not None:
             prm[L.P_POSON] = 1.0
             prm[L.P_WP : L.P_WP + 3] = pos.weight
@@ -228,6 +230,8 @@ class Controller:
         self.solver = solver
         prm[L.P_SOLVER] = 1.0 if solver == "qp" else 0.0
         prm[L.P_DT] = as_scalar(dt, "dt", positive=True)
+        self.prm = prm
+        self._resolve_gains()
         if solver == "wdls" and limits:
             raise InputError("limits need solver='qp' (WDLS keeps every limit a weighted task)")
         if solver == "qp":
@@ -244,6 +248,8 @@ class Controller:
                 prm[L.P_OW] = 0.0
             if sc is not None and not sc.weight_given and prm[L.P_LSON] > 0.0:
                 prm[L.P_SW] = 0.0
+            if jl is not None and not jl.weight_given and prm[L.P_LQON] > 0.0:
+                blk[L.B_JW] = 0.0
             if ob is None and obstacles:
                 self.obstacle_task = ObstacleTask(obstacles, weight=0.0)
                 ob = self.obstacle_task
@@ -338,6 +344,7 @@ class Controller:
                 prm[L.P_LAON] = 1.0
                 blk[L.B_AMAX] = lim.resolve(robot)
             elif isinstance(lim, ObstacleLimit):
+                lim = lim.at_period(prm[L.P_DT])
                 lim.check_period(prm[L.P_DT])
                 prm[L.P_LOON] = 1.0
                 prm[L.P_LODS], prm[L.P_LODI], prm[L.P_LOXI] = lim.safety, lim.influence, lim.speed
@@ -349,6 +356,7 @@ class Controller:
                         )
                     obstacles = list(lim.obstacles)
             elif isinstance(lim, SelfCollisionLimit):
+                lim = lim.at_period(prm[L.P_DT])
                 lim.check_period(prm[L.P_DT])
                 if robot.self_pairs.shape[0] == 0:
                     raise InputError("SelfCollisionLimit: the robot has no self pairs")
@@ -400,6 +408,13 @@ class Controller:
         (as at start, the arm at rest)."""
         self.qd[:] = 0.0
 
+    def _resolve_gains(self) -> None:
+        """A pose task given no gain gets min(100, 1/dt) 1/s: dead-beat, never unstable."""
+        dt = float(self.prm[L.P_DT])
+        for task, slot in zip(self._pose_tasks, (L.P_KP, L.P_KO), strict=True):
+            if task is not None and not task.gain_given:
+                self.prm[slot] = min(task.gain, 1.0 / dt)
+
     @property
     def dt(self) -> float:
         """The control period (s) the position and acceleration limits look ahead by."""
@@ -410,8 +425,14 @@ class Controller:
         v = as_scalar(value, "dt", positive=True)
         for lim in self.limits:
             if isinstance(lim, ObstacleLimit | SelfCollisionLimit):
-                lim.check_period(v)
+                lim.at_period(v).check_period(v)
         self.prm[L.P_DT] = v
+        for lim in self.limits:  # a default damper speed follows the period (limits.damper)
+            if isinstance(lim, ObstacleLimit):
+                self.prm[L.P_LOXI] = lim.at_period(v).speed
+            elif isinstance(lim, SelfCollisionLimit):
+                self.prm[L.P_LSXI] = lim.at_period(v).speed
+        self._resolve_gains()
 
     def limit_rows(self) -> list[LimitRow]:
         """The hard limits of the last QP step: one row per joint, then one per collision

@@ -243,6 +243,12 @@ def _obstacle_label(k: int, ob: MovingObstacle) -> str:
     return f"obstacles[{k}]" + (f" ({cut(ob.name, 40)!r})" if ob.name else "")
 
 
+def _pose_gain(t: Table, dt: float) -> float | None:
+    """A position/orientation ``gain`` (1/s), checked; None (the task's default, min(100,
+    1/dt)) when the file gives none."""
+    return _check_gain(t, t.number("gain", 0.0, minimum=0.0), dt) if t.has("gain") else None
+
+
 def _check_gain(t: Table, gain: float, dt: float) -> float:
     """K dt < 2: the explicit Euler step of e_dot = -K e is stable only there (|1 - K dt| < 1)."""
     if gain * dt >= 2.0:
@@ -341,7 +347,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                 PositionTask(
                     path,
                     t.array("weight", None, minimum=0.0, scale=w_len, unit=W_UNIT),
-                    _check_gain(t, t.number("gain", 0.0, minimum=0.0), dt),
+                    _pose_gain(t, dt),
                 )
             )
             t.done()
@@ -352,7 +358,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                 OrientationTask(
                     path,
                     t.array("weight", None, minimum=0.0),
-                    _check_gain(t, t.number("gain", 0.0, minimum=0.0), dt),
+                    _pose_gain(t, dt),
                     t.string("form", ("sin", "angle"), "sin"),
                 )
             )

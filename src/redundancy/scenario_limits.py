@@ -16,7 +16,7 @@
     [limits.obstacles]
     safety = 0.01                 # d_s, in the file's length unit
     influence = 0.1               # d_i, length unit
-    speed = 0.5                   # xi, length unit per s
+    speed = ...                   # xi, length unit per s; default 20 (self: 25) 1/s x (d_i - d_s)
     [limits.self_collision]       # same keys as obstacles
 
 With ``mode = "qp"`` and no ``[limits]`` table the defaults of
@@ -88,5 +88,5 @@ def _limit(key: str, t: Table, n: int, scale: float):
     return cls(
         safety=t.number("safety", d.safety / scale, minimum=0.0) * scale,
         influence=t.number("influence", d.influence / scale, positive=True) * scale,
-        speed=t.number("speed", d.speed / scale, positive=True) * scale,
+        speed=t.number("speed", None, positive=True) * scale if t.has("speed") else None,
     )

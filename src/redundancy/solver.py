@@ -102,24 +102,44 @@ def solve_limited(
 
 
 def qp_tasks(tasks, limits) -> list:
-    """The tasks as the QP mode weighs them: an :class:`~redundancy.ObstacleTask` or
-    :class:`~redundancy.SelfCollisionTask` given no weight gets weight 0 when the matching
-    hard limit (:class:`~redundancy.ObstacleLimit`, :class:`~redundancy.SelfCollisionLimit`)
-    is among ``limits``: the damper keeps the clearance, and the soft rows would only pull
-    against tracking (benchmarks/equal_clearance.py). A weight given is kept."""
+    """The tasks as the QP mode weighs them: an :class:`~redundancy.ObstacleTask`,
+    :class:`~redundancy.SelfCollisionTask` or :class:`~redundancy.JointLimitTask` given no
+    weight gets weight 0 when the matching hard limit (:class:`~redundancy.ObstacleLimit`,
+    :class:`~redundancy.SelfCollisionLimit`, :class:`~redundancy.JointPositionLimit`) is
+    among ``limits``: the limit holds, and the soft rows would only pull against tracking
+    (benchmarks/equal_clearance.py). A weight given is kept."""
     import dataclasses
 
-    from .limits import ObstacleLimit, SelfCollisionLimit
-    from .tasks import ObstacleTask, SelfCollisionTask
+    from .limits import JointPositionLimit, ObstacleLimit, SelfCollisionLimit
+    from .tasks import JointLimitTask, ObstacleTask, SelfCollisionTask
 
     kinds = {type(lim) for lim in limits}
+    pairs = (
+        (ObstacleTask, ObstacleLimit),
+        (SelfCollisionTask, SelfCollisionLimit),
+        (JointLimitTask, JointPositionLimit),
+    )
     out = []
     for task in tasks:
-        hard = (isinstance(task, ObstacleTask) and ObstacleLimit in kinds) or (
-            isinstance(task, SelfCollisionTask) and SelfCollisionLimit in kinds
-        )
+        hard = any(isinstance(task, tk) and lk in kinds for tk, lk in pairs)
         if hard and not task.weight_given:
             task = dataclasses.replace(task, weight=0.0)
+        out.append(task)
+    return out
+
+
+def tasks_at_period(tasks, dt: float) -> list:
+    """The tasks as a Controller of period ``dt`` (s) runs them: a position or orientation
+    task given no gain gets min(100, 1/dt) 1/s (dead-beat at 10 ms and longer periods)."""
+    import dataclasses
+
+    from .tasks import OrientationTask, PositionTask
+
+    out = []
+    for task in tasks:
+        if isinstance(task, PositionTask | OrientationTask) and not task.gain_given:
+            gain = min(task.gain, 1.0 / dt)
+            task = dataclasses.replace(task, gain=gain)
         out.append(task)
     return out
 
@@ -141,9 +161,9 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
 
     robot = config.robot
     n = robot.n
-    A, b, _ = assemble(config, qp_tasks(tasks, limits), damping, t)
+    A, b, _ = assemble(config, tasks_at_period(qp_tasks(tasks, limits), dt), damping, t)
     qd_prev = np.zeros(n) if qd_prev is None else np.asarray(qd_prev, float)
-    by = {type(lim): lim for lim in limits}
+    by = {type(lim): lim.at_period(dt) if hasattr(lim, "at_period") else lim for lim in limits}
     pos = by.get(JointPositionLimit)
     acc = by.get(JointAccelerationLimit)
     posargs = None

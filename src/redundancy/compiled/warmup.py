@@ -4,7 +4,7 @@ later runs load them in about a second. Two things make the first run bearable:
 * :func:`announce` prints one line to stderr, once per process, when the cache of the step
   kernel is missing, and :func:`done` reports how long the compile took;
 * with a second core, :func:`start_background` (called on ``import redundancy``) compiles
-  the distance kernel (GJK/EPA and the closed-form pairs: about half of the whole compile)
+  the distance kernel (GJK/EPA and the closed-form pairs: about a third of the compile CPU)
   in a child process, into the same cache, while this process goes on. Whoever needs the
   distance kernel first calls :func:`distance_ready`, which meanwhile compiles the step's
   other leaf kernels (kinematics, linear algebra, the QP solver) here, then waits for the

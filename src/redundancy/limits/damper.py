@@ -13,11 +13,21 @@ obstacle: its velocity is fed forward (the book's MOCA idea), so a moving obstac
 by the arm moving away in time, not by the damper noticing after the fact. In discrete time
 (explicit Euler, period dt) the damper keeps d - d_s >= (d_0 - d_s)(1 - dt xi / (d_i - d_s))^k
 to first order, which needs dt xi < d_i - d_s (checked).
+
+A damper given no ``speed`` closes the gap at a default rate r = xi / (d_i - d_s):
+20 1/s for obstacles, 25 1/s for self pairs, so that d - d_s shrinks by at most 20-25 % per
+10 ms step (ours, chosen on benchmarks/equal_clearance.py: at the former 5-11 1/s the arm
+gives way early and slowly and tracks 2x worse than mink, whose limit closes 85 % of the
+gap per step; at 50 1/s the self pairs cost tracking again; at 30 1/s the seeded crossing
+scenes of tests/test_limits.py need relaxing where the acceleration limits leave the arm
+too little braking). With a period dt > 0.5 / r the default is lowered to
+xi = 0.5 (d_i - d_s) / dt, half the stable bound; a speed given is kept as given.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -29,14 +39,29 @@ from ..exceptions import InputError
 class Damper:
     safety: float
     influence: float
-    speed: float
+    speed: float | None
+    speed_given: bool = field(init=False, repr=False, default=True)
+    default_rate: ClassVar[float] = 20.0  # 1/s: xi / (d_i - d_s) when no speed is given
 
     def __post_init__(self) -> None:
         self.safety = as_scalar(self.safety, "safety", minimum=0.0)
         self.influence = as_scalar(self.influence, "influence", positive=True)
-        self.speed = as_scalar(self.speed, "speed", positive=True)
         if self.influence <= self.safety:
             raise InputError(f"influence ({self.influence} m) must exceed safety ({self.safety} m)")
+        self.speed_given = self.speed is not None
+        if self.speed is None:
+            self.speed = self.default_rate * (self.influence - self.safety)
+        self.speed = as_scalar(self.speed, "speed", positive=True)
+
+    def at_period(self, dt: float):
+        """This damper for control period ``dt`` (s): itself, or, when its speed is the
+        default and dt > 0.5 / rate, a copy with xi = 0.5 (d_i - d_s) / dt."""
+        span = self.influence - self.safety
+        if self.speed_given or dt * self.speed <= 0.5 * span:
+            return self
+        out = replace(self, speed=0.5 * span / dt)
+        out.speed_given = False
+        return out
 
     def check_period(self, dt: float) -> None:
         """The damper is stable in discrete time only for dt xi < d_i - d_s."""

@@ -13,13 +13,14 @@ from .damper import Damper
 @dataclass(eq=False)
 class ObstacleLimit(Damper):
     """Arm-obstacle distances stay above ``safety`` (m): a damper row per body-obstacle pair
-    closer than ``influence`` (m), approach speed at most ``speed`` (m/s) at ``influence``.
-    The obstacles are the controller's (those of its ObstacleTask, or ``obstacles`` here
-    when it has none)."""
+    closer than ``influence`` (m), approach speed at most ``speed`` (m/s) at ``influence``
+    (not given: 20 1/s times ``influence - safety``, 1.8 m/s with the defaults; see
+    :mod:`redundancy.limits.damper`). The obstacles are the controller's (those of its
+    ObstacleTask, or ``obstacles`` here when it has none)."""
 
     safety: float = 0.01
     influence: float = 0.10
-    speed: float = 0.5
+    speed: float | None = None
     obstacles: object = None
 
 

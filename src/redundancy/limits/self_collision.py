@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -13,11 +14,14 @@ from .damper import Damper
 @dataclass(eq=False)
 class SelfCollisionLimit(Damper):
     """Distances of the robot's self pairs stay above ``safety`` (m), with a damper row per
-    pair closer than ``influence`` (m)."""
+    pair closer than ``influence`` (m), approach speed at most ``speed`` (m/s) at
+    ``influence`` (not given: 25 1/s times ``influence - safety``, 1.125 m/s with the
+    defaults; see :mod:`redundancy.limits.damper`)."""
 
     safety: float = 0.005
     influence: float = 0.05
-    speed: float = 0.5
+    speed: float | None = None
+    default_rate: ClassVar[float] = 25.0
 
 
 def self_rows(config, limit: SelfCollisionLimit):

@@ -11,7 +11,7 @@ of the zone with a weight that grows from 0 at the edge to w_max at the limit
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,15 +42,19 @@ class JointLimitTask:
     Args:
         lower, upper: (n,) limits, rad (use -inf/inf to leave a side free).
         buffer: scalar or (n,) width of the zone of influence, rad, > 0.
-        weight: scalar or (n,) w_max (1/rad^2); 0 disables a joint.
+        weight: scalar or (n,) w_max (1/rad^2); 0 disables a joint. Not given: 100, except
+            under ``solver="qp"`` with a :class:`~redundancy.JointPositionLimit`, where the
+            hard limit keeps the joints in and the default is 0 (the soft rows would only
+            pull against tracking: benchmarks/equal_clearance.py). ``weight_given`` says which.
         gain: K_c (1/s).
     """
 
     lower: object
     upper: object
     buffer: object = np.radians(10.0)
-    weight: object = 100.0
+    weight: object = None
     gain: float = 1.0
+    weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
         self.lower = _limits(self.lower, "joint-limit lower")
@@ -68,6 +72,9 @@ class JointLimitTask:
         self.buffer = np.broadcast_to(buf, (n,)).astype(float)
         if np.any(self.buffer <= 0):
             raise InputError("joint-limit buffer: must be > 0")
+        self.weight_given = self.weight is not None
+        if self.weight is None:
+            self.weight = 100.0
         self.weight = weight_vector(self.weight, "joint-limit weight", n)
         self.gain = as_scalar(self.gain, "joint-limit gain", minimum=0.0)
 

@@ -10,7 +10,7 @@ the desired one. Weight ``W_O`` diagonal, 1/rad^2 (no unit conversion needed).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,6 +20,7 @@ from ..exceptions import InputError
 from ..path import Path
 from ..reference.pose import orientation_error
 from .base import Configuration, TaskTerms, weight_vector
+from .position import DEFAULT_GAIN
 
 FORMS = {"sin": FORM_SIN, "angle": FORM_ANGLE}
 
@@ -33,15 +34,17 @@ class OrientationTask:
         weight: W_O diagonal, scalar or (3,), >= 0, 1/rad^2. Default 1e3: with W_P = 1e7,
             1 rad of orientation error costs what 10 mm of position error does (the book's
             10 per rad^2 makes 1 rad cost what 1 mm does, so orientation gives way first).
-        gain: K_pO (1/s), >= 0. Default 50, as the position task.
+        gain: K_pO (1/s), >= 0. Not given: 100, or 1/dt in a Controller whose period is
+            longer than 10 ms, as the position task. ``gain_given`` says which.
         form: ``"sin"`` (the book's k sin(phi)) or ``"angle"`` (k phi: zero only when the
             orientations agree, also at phi = pi).
     """
 
     path: Path
     weight: object = 1e3
-    gain: float = 50.0
+    gain: float | None = None
     form: str = "sin"
+    gain_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
         if not isinstance(self.path, Path):
@@ -49,6 +52,9 @@ class OrientationTask:
                 f"OrientationTask.path: must be a redundancy.Path, got {type(self.path).__name__}"
             )
         self.weight = weight_vector(self.weight, "orientation weight", 3)
+        self.gain_given = self.gain is not None
+        if self.gain is None:
+            self.gain = DEFAULT_GAIN
         self.gain = as_scalar(self.gain, "orientation gain", minimum=0.0)
         if not isinstance(self.form, str) or self.form not in FORMS:
             raise InputError(

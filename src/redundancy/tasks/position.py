@@ -10,7 +10,7 @@ given in the book's millimetre units is W_P[SI] = 1e6 W_P[mm].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,6 +18,8 @@ from .._validate import as_scalar
 from ..exceptions import InputError
 from ..path import Path
 from .base import Configuration, TaskTerms, weight_vector
+
+DEFAULT_GAIN = 100.0  # 1/s: K of a position or orientation task given no gain
 
 
 @dataclass(eq=False)
@@ -28,13 +30,17 @@ class PositionTask:
         path: desired poses (only positions are used here).
         weight: W_P diagonal, scalar or (3,), >= 0, 1/m^2. Default 1e7: the book's
             W_P = 10 per mm^2, against W_v ~ 1 (docs/design.md, "Choosing weights").
-        gain: K_pP (1/s), >= 0. Default 50: the error decays in about 20 ms, and
-            K dt = 0.5 at the book's 10 ms step (explicit Euler needs K dt < 2).
+        gain: K_pP (1/s), >= 0. Not given: ``DEFAULT_GAIN`` (100), lowered to 1/dt in a
+            Controller whose period dt is longer than 10 ms: at the book's 10 ms step
+            K dt = 1, dead-beat (the error of one step is corrected in the next, as pink's
+            and mink's task gain 1; explicit Euler needs K dt < 2). ``gain_given`` says
+            which (docs/design.md, "Choosing weights").
     """
 
     path: Path
     weight: object = 1e7
-    gain: float = 50.0
+    gain: float | None = None
+    gain_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
         if not isinstance(self.path, Path):
@@ -42,6 +48,9 @@ class PositionTask:
                 f"PositionTask.path: must be a redundancy.Path, got {type(self.path).__name__}"
             )
         self.weight = weight_vector(self.weight, "position weight", 3)
+        self.gain_given = self.gain is not None
+        if self.gain is None:
+            self.gain = DEFAULT_GAIN
         self.gain = as_scalar(self.gain, "position gain", minimum=0.0)
 
     def error(self, config: Configuration, t: float) -> np.ndarray:
