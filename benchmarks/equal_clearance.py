@@ -3,7 +3,8 @@
     PYTHONPATH=src python benchmarks/equal_clearance.py [--scenes two-balls 16-balls self]
                                                         [--steps 300] [--skip-mink]
 
-For each scene (benchmarks/_peer_scene.py) mink runs first, as in benchmarks/peers.py (its
+For each scene (the three of benchmarks/_peer_scene.py, on which the library's defaults were
+chosen, and three held out: ``SCENES``) mink runs first, as in benchmarks/peers.py (its
 floors: 30 mm to the balls, 10 mm between the arm's bodies). Then our controller runs with
 ``solver="qp"`` and its floors d_s set to the clearance mink actually kept (rounded down to
 0.1 mm, never above mink's own floors), in several variants:
@@ -128,6 +129,18 @@ def ours(
     return ctrl
 
 
+# the three peer scenes the defaults were chosen on, and three held out (balls drifting near
+# the default path, other seeds, counts and speeds: benchmarks/_peer_scene.near_obstacles)
+SCENES = {name: spec[1] for name, spec in S.SCENES.items()}
+SCENES.update({
+    "8-balls-fast": lambda: S.make_scene(S.near_obstacles(count=8, seed=11, speed=0.15)),
+    "4-balls-close": lambda: S.make_scene(
+        S.near_obstacles(count=4, seed=5, speed=0.1, band=(0.01, 0.04))
+    ),
+    "16-balls-s7": lambda: S.make_scene(S.near_obstacles(count=16, seed=7, speed=0.08)),
+})  # fmt: skip
+
+
 def fmt(x: float, e: bool = True) -> str:
     if not np.isfinite(x):
         return "—"
@@ -136,7 +149,7 @@ def fmt(x: float, e: bool = True) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenes", nargs="+", default=list(S.SCENES), choices=list(S.SCENES))
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     ap.add_argument("--steps", type=int, default=300)
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -148,7 +161,7 @@ def main(argv=None) -> int:
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.scenes:
-        scene = S.SCENES[name][1]()
+        scene = SCENES[name]()
         mk = peers.Mink(scene, args.steps)
         mk.reset()
         m = run(mk.step, scene, args.steps, mk.move_obstacles)
