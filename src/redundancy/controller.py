@@ -126,7 +126,10 @@ class Controller:
         limits: the hard limits of the "qp" solver, at most one of each kind; None takes
             :func:`redundancy.limits.default_limits` (joint position and speed limits,
             collision limits for the obstacles and the self pairs).
-        dt: the control period (s) the position and acceleration limits look ahead by.
+        dt: the control period (s) the position and acceleration limits look ahead by; it
+            also sets the defaults that depend on it: K = min(100, 1/dt) 1/s for a pose
+            task given no gain, and a lower speed for a damper given none when dt is long
+            (:mod:`redundancy.limits.damper`). Changing ``ctrl.dt`` updates both.
     """
 
     def __init__(
