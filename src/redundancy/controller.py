@@ -63,6 +63,7 @@ from .tasks import (
 )
 from .tasks.obstacles import motion_table, obstacle_rows
 from .tasks.orientation import FORMS
+from .tasks.position import gain_at_period
 
 _F64 = np.dtype(np.float64)
 _BIG = float(np.finfo(float).max)
@@ -233,8 +234,7 @@ class Controller:
         self.solver = solver
         prm[L.P_SOLVER] = 1.0 if solver == "qp" else 0.0
         prm[L.P_DT] = as_scalar(dt, "dt", positive=True)
-        self.prm = prm
-        self._resolve_gains()
+        self._resolve_gains(prm)
         if solver == "wdls" and limits:
             raise InputError("limits need solver='qp' (WDLS keeps every limit a weighted task)")
         if solver == "qp":
@@ -411,12 +411,11 @@ class Controller:
         (as at start, the arm at rest)."""
         self.qd[:] = 0.0
 
-    def _resolve_gains(self) -> None:
-        """A pose task given no gain gets min(100, 1/dt) 1/s: dead-beat, never unstable."""
-        dt = float(self.prm[L.P_DT])
+    def _resolve_gains(self, prm: np.ndarray) -> None:
+        """The pose gains at the period in ``prm`` (tasks.position.gain_at_period)."""
         for task, slot in zip(self._pose_tasks, (L.P_KP, L.P_KO), strict=True):
-            if task is not None and not task.gain_given:
-                self.prm[slot] = min(task.gain, 1.0 / dt)
+            if task is not None and not task.gain_given:  # a gain given stays as packed
+                prm[slot] = gain_at_period(task, float(prm[L.P_DT]))
 
     @property
     def dt(self) -> float:
@@ -435,7 +434,7 @@ class Controller:
                 self.prm[L.P_LOXI] = lim.at_period(v).speed
             elif isinstance(lim, SelfCollisionLimit):
                 self.prm[L.P_LSXI] = lim.at_period(v).speed
-        self._resolve_gains()
+        self._resolve_gains(self.prm)
 
     def limit_rows(self) -> list[LimitRow]:
         """The hard limits of the last QP step: one row per joint, then one per collision

@@ -134,12 +134,12 @@ def tasks_at_period(tasks, dt: float) -> list:
     import dataclasses
 
     from .tasks import OrientationTask, PositionTask
+    from .tasks.position import gain_at_period
 
     out = []
     for task in tasks:
         if isinstance(task, PositionTask | OrientationTask) and not task.gain_given:
-            gain = min(task.gain, 1.0 / dt)
-            task = dataclasses.replace(task, gain=gain)
+            task = dataclasses.replace(task, gain=gain_at_period(task, dt))
         out.append(task)
     return out
 
@@ -156,6 +156,7 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
         SelfCollisionLimit,
         joint_interval,
     )
+    from .limits.damper import Damper
     from .limits.obstacles import obstacle_rows
     from .limits.self_collision import self_rows
 
@@ -163,7 +164,7 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
     n = robot.n
     A, b, _ = assemble(config, tasks_at_period(qp_tasks(tasks, limits), dt), damping, t)
     qd_prev = np.zeros(n) if qd_prev is None else np.asarray(qd_prev, float)
-    by = {type(lim): lim.at_period(dt) if hasattr(lim, "at_period") else lim for lim in limits}
+    by = {type(lim): lim.at_period(dt) if isinstance(lim, Damper) else lim for lim in limits}
     pos = by.get(JointPositionLimit)
     acc = by.get(JointAccelerationLimit)
     posargs = None

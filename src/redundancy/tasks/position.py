@@ -22,6 +22,12 @@ from .base import Configuration, TaskTerms, weight_vector
 DEFAULT_GAIN = 100.0  # 1/s: K of a position or orientation task given no gain
 
 
+def gain_at_period(task, dt: float) -> float:
+    """K (1/s) a position or orientation task runs with at control period ``dt`` (s): its
+    gain if given, else min(DEFAULT_GAIN, 1/dt) (dead-beat, never unstable)."""
+    return task.gain if task.gain_given else min(task.gain, 1.0 / dt)
+
+
 @dataclass(eq=False)
 class PositionTask:
     """Track the end-effector position along ``path``.
