@@ -2,6 +2,7 @@
 
 import itertools
 import tracemalloc
+import zlib
 
 import numpy as np
 import pytest
@@ -64,7 +65,8 @@ def make_tasks(robot, mix, rng, schedule):
 @pytest.mark.parametrize("mix", MIXES, ids=["+".join(m) for m in MIXES])
 def test_step_equals_numpy_reference(robot_name, mix):
     robot = rd.robots.load(robot_name)
-    rng = np.random.default_rng(abs(hash((robot_name, mix))) % 2**32)
+    # a seed of the case's name (str hash() changes from one process to the next)
+    rng = np.random.default_rng(zlib.crc32("+".join((robot_name, *mix)).encode()))
     for damping_name, schedule in itertools.product(DAMPINGS, ("fixed", "smooth")):
         tasks = make_tasks(robot, mix, rng, schedule)
         damping = DAMPINGS[damping_name]()
