@@ -1,11 +1,12 @@
-"""Tracking at equal clearance: our QP mode against mink on the three peer scenes.
+"""Tracking at equal clearance: our QP mode against mink on the peer scenes and held-out ones.
 
     PYTHONPATH=src python benchmarks/equal_clearance.py [--scenes two-balls 16-balls self]
                                                         [--steps 300] [--skip-mink]
 
 For each scene (the three of benchmarks/_peer_scene.py, on which the library's defaults were
-chosen, and three held out: ``SCENES``) mink runs first, as in benchmarks/peers.py (its
-floors: 30 mm to the balls, 10 mm between the arm's bodies). Then our controller runs with
+chosen, three held out on 2026-12-18 and three more on 2026-12-19: ``SCENES``) mink runs
+first, as in benchmarks/peers.py (its floors: 30 mm to the balls, 10 mm between the arm's
+bodies). Then our controller runs with
 ``solver="qp"`` and its floors d_s set to the clearance mink actually kept (rounded down to
 0.1 mm, never above mink's own floors), in several variants:
 
@@ -83,6 +84,7 @@ def ours(
     xi=None,
     w_ori=None,
     xi_self=None,
+    w_jl=None,
 ):
     """Our QP controller with floors ds_obs, ds_self (m), the tasks of ``variant``, gains
     K (1/s), damper speeds xi (obstacles) and xi_self (self pairs), m/s, and orientation
@@ -104,7 +106,7 @@ def ours(
     if variant in ("peers", "no-soft"):  # JLA given its weight: kept under the hard limit
         tasks.append(rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER, S.W_JL, S.K_JL))
     elif variant == "default":  # given no weight: 0 under the hard position limit
-        tasks.append(rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER))
+        tasks.append(rd.JointLimitTask(r.lower, r.upper, S.JL_BUFFER, w_jl))
     if variant == "peers":
         tasks.append(rd.SelfCollisionTask(S.INFLUENCE_SELF, S.W_SELF, S.K_SELF, "smooth"))
         tasks.append(rd.ObstacleTask(obstacles, S.W_OBS, S.K_OBS, "smooth"))
@@ -129,8 +131,9 @@ def ours(
     return ctrl
 
 
-# the three peer scenes the defaults were chosen on, and three held out (balls drifting near
-# the default path, other seeds, counts and speeds: benchmarks/_peer_scene.near_obstacles)
+# the three peer scenes the defaults were chosen on, and held-out ones (balls drifting near
+# the default path, other seeds, counts and speeds: benchmarks/_peer_scene.near_obstacles;
+# paths folding the arm other ways)
 SCENES = {name: spec[1] for name, spec in S.SCENES.items()}
 SCENES.update({
     "8-balls-fast": lambda: S.make_scene(S.near_obstacles(count=8, seed=11, speed=0.15)),
@@ -138,6 +141,10 @@ SCENES.update({
         S.near_obstacles(count=4, seed=5, speed=0.1, band=(0.01, 0.04))
     ),
     "16-balls-s7": lambda: S.make_scene(S.near_obstacles(count=16, seed=7, speed=0.08)),
+    # held out on 2026-12-19, after W_O = 200 was chosen on the six above
+    "12-balls-s19": lambda: S.make_scene(S.near_obstacles(count=12, seed=19, speed=0.12)),
+    "self-2": lambda: S.make_scene((), offset=(-0.3, 0.25, -0.35), yaw=0.4),
+    "self-3": lambda: S.make_scene((), offset=(-0.2, -0.3, -0.45), yaw=-0.3),
 })  # fmt: skip
 
 

@@ -46,10 +46,12 @@ def _run_against_reference(robot, tasks, limits, steps, dt=0.01):
         t = k * dt
         ctrl.update_obstacles(t)
         qd_prev, obst = ctrl.qd.copy(), ctrl.obst.copy()
+        pred = ctrl.predicted_distances(t)
         qd = ctrl.step(q, t).copy()
         ref, rel = solve_limited(
-            rd.Configuration(robot, q), tasks, damp, t, limits, dt=dt, qd_prev=qd_prev, obst=obst
-        )
+            rd.Configuration(robot, q), tasks, damp, t, limits, dt=dt, qd_prev=qd_prev,
+            obst=obst, predicted=pred,
+        )  # fmt: skip
         worst = max(worst, float(np.max(np.abs(qd - ref)) / max(1.0, np.max(np.abs(ref)))))
         assert ctrl.value("relaxed") == pytest.approx(float(np.max(rel, initial=0.0)), abs=1e-7)
         relaxed += ctrl.value("relaxed") > 0
@@ -93,8 +95,9 @@ def test_compiled_solver_equals_daqp_on_qps_from_real_steps(arm):
             ctrl.update_obstacles(t)
             prev, obst = ctrl.qd.copy(), ctrl.obst.copy()
             A, b, lo, hi, C, c_lo, _ = limited_problem(
-                rd.Configuration(robot, q), scene.tasks, damp, t, ALL, qd_prev=prev, obst=obst
-            )
+                rd.Configuration(robot, q), scene.tasks, damp, t, ALL, qd_prev=prev, obst=obst,
+                predicted=ctrl.predicted_distances(t),
+            )  # fmt: skip
             n, m = A.shape[0], C.shape[0]
             nf, ni = qp_workspace_size(n, max(m, 1))
             x, lam = np.zeros(n), np.zeros(n + max(m, 1))
@@ -310,8 +313,9 @@ def test_fig3_17_w1e5_collides_in_wdls_not_in_qp(runs):
 
 def test_readme_example_avoids_the_ball():
     """The README's Python example (the library's defaults) with solver='qp': the clearance
-    over the whole run stays within 1 mm of the 10 mm floor, every joint within its speed
-    limit (WDLS, same code, goes about 70 mm into the ball, too fast)."""
+    over the whole run stays at the 10 mm floor (within 0.05 mm; 10.000 mm measured with the
+    dampers' prediction correction), every joint within its speed limit (WDLS, same code,
+    goes about 70 mm into the ball, too fast)."""
     robot = rd.robots.panda()
     T0 = robot.fk(robot.home)
     path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.1, 0.2, -0.1], T0[:3, :3], 2.0)
@@ -342,7 +346,7 @@ def test_readme_example_avoids_the_ball():
             speed = max(speed, float(np.max(np.abs(qd) / robot.velocity)))
         res[solver] = d, speed
     assert res["wdls"][0] < -0.05 and res["wdls"][1] > 1.5  # into the ball, too fast
-    assert res["qp"][0] > 0.01 - 1e-3 and res["qp"][1] <= 1.0 + 1e-9
+    assert res["qp"][0] > 0.01 - 5e-5 and res["qp"][1] <= 1.0 + 1e-9
 
 
 def test_relaxation_is_reported_and_recovers():

@@ -120,12 +120,15 @@ def test_compiled_step_equals_numpy_on_a_rail_arm(solver):
         t = 0.01 * k
         ctrl.update_obstacles(t)
         obst, prev = ctrl.obst.copy(), ctrl.qd.copy()
+        pred = ctrl.predicted_distances(t) if solver == "qp" else None
         qd = ctrl.step(q, t).copy()
         cfg = rd.Configuration(robot, q)
         if solver == "wdls":
             ref = rd.solve(cfg, tasks, damp, t)
         else:
-            ref, _ = rd.solve_limited(cfg, tasks, damp, t, limits, qd_prev=prev, obst=obst)
+            ref, _ = rd.solve_limited(
+                cfg, tasks, damp, t, limits, qd_prev=prev, obst=obst, predicted=pred
+            )
             rows += ctrl.value("n_limit_rows") > 0
         np.testing.assert_allclose(qd, ref, rtol=1e-7, atol=1e-9)
         q += 0.01 * qd

@@ -45,6 +45,12 @@ class Table:
             return default
         return self.data[key]
 
+    def boolean(self, key: str, default=...) -> bool:
+        v = self.raw(key, default)
+        if not isinstance(v, bool):
+            raise self.error(f"{self.path(key)}: must be true or false, got {v!r}")
+        return v
+
     def _scaled(self, key: str, v, scale: float, unit: str):
         """``v * scale`` (a unit conversion), refused when it overflows to inf."""
         if scale == 1.0:

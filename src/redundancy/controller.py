@@ -318,6 +318,7 @@ class Controller:
         self.crit = self.out[n + L.DIAG : n + L.DIAG + L.CRIT * cmax].reshape(-1, L.CRIT)
         self.lim = self.out[n + L.DIAG + L.CRIT * cmax :].reshape(-1, L.LIM)
         self._qbuf = np.zeros(n)
+        self._state = self.ws[self.ws.shape[0] - int(L.state_size(m, o, k)) :]
 
     def _pack_limits(self, prm, blk, limits, ob) -> list:
         """Write the hard limits into the parameters; returns the obstacles they name."""
@@ -351,6 +352,7 @@ class Controller:
                 lim.check_period(prm[L.P_DT])
                 prm[L.P_LOON] = 1.0
                 prm[L.P_LODS], prm[L.P_LODI], prm[L.P_LOXI] = lim.safety, lim.influence, lim.speed
+                prm[L.P_LOCORR] = 1.0 if lim.correct else 0.0
                 if lim.obstacles is not None:
                     if ob is not None and list(lim.obstacles) != list(ob.obstacles):
                         raise InputError(
@@ -365,6 +367,7 @@ class Controller:
                     raise InputError("SelfCollisionLimit: the robot has no self pairs")
                 prm[L.P_LSON] = 1.0
                 prm[L.P_LSDS], prm[L.P_LSDI], prm[L.P_LSXI] = lim.safety, lim.influence, lim.speed
+                prm[L.P_LSCORR] = 1.0 if lim.correct else 0.0
         return obstacles
 
     # ------------------------------------------------------------------ stepping
@@ -408,8 +411,20 @@ class Controller:
 
     def reset(self) -> None:
         """Forget the last command: the acceleration limit's reference q_dot_prev becomes 0
-        (as at start, the arm at rest)."""
+        (as at start, the arm at rest), and the collision limits' distance predictions go."""
         self.qd[:] = 0.0
+        self._state[0] = 0.0
+
+    def predicted_distances(self, t: float) -> np.ndarray | None:
+        """The distances (m) the last step predicted for time ``t`` (s), one per pair slot:
+        body j and obstacle k at j * o + k, then self pair p at m * o + p; NaN where the
+        pair had no damper row. None when the last step was not a solved QP step at
+        t - dt (then the next step applies no correction; see ObstacleLimit.correct)."""
+        st = self._state
+        if st[0] <= 0.0 or abs(float(t) - st[1]) > 1e-6 * self.dt:
+            return None
+        cap = (st.shape[0] - 2) // 3
+        return st[2 : 2 + cap].copy()
 
     def _resolve_gains(self, prm: np.ndarray) -> None:
         """The pose gains at the period in ``prm`` (tasks.position.gain_at_period)."""
@@ -429,6 +444,7 @@ class Controller:
             if isinstance(lim, ObstacleLimit | SelfCollisionLimit):
                 lim.at_period(v).check_period(v)
         self.prm[L.P_DT] = v
+        self._state[0] = 0.0  # a prediction made for the old period no longer applies
         for lim in self.limits:  # a default damper speed follows the period (limits.damper)
             if isinstance(lim, ObstacleLimit):
                 self.prm[L.P_LOXI] = lim.at_period(v).speed

@@ -17,6 +17,7 @@
     safety = 0.01                 # d_s, in the file's length unit
     influence = 0.1               # d_i, length unit
     speed = ...                   # xi, length unit per s; default 20 (self: 25) 1/s x (d_i - d_s)
+    correct = true                # take the last step's prediction error off each row
     [limits.self_collision]       # same keys as obstacles
 
 With ``mode = "qp"`` and no ``[limits]`` table the defaults of
@@ -89,4 +90,5 @@ def _limit(key: str, t: Table, n: int, scale: float):
         safety=t.number("safety", d.safety / scale, minimum=0.0) * scale,
         influence=t.number("influence", d.influence / scale, positive=True) * scale,
         speed=t.number("speed", None, positive=True) * scale if t.has("speed") else None,
+        correct=t.boolean("correct", True),
     )

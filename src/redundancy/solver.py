@@ -61,17 +61,20 @@ def solve_limited(
     qd_prev=None,
     obst=None,
     rho: float = 1e4,
+    predicted=None,
 ):
     """Plain-numpy reference of the QP mode (``Controller(..., solver="qp")``): the WDLS
     objective 1/2 q_dot^T A q_dot - b^T q_dot under the hard ``limits``, solved with daqp
     through qpsolvers (test oracles, not dependencies of the library). ``obst`` holds the
-    packed obstacle rows (o, 20) the obstacle limit sees. Returns (q_dot, relaxation):
+    packed obstacle rows (o, 20) the obstacle limit sees, ``predicted`` the distances the
+    last step predicted (:meth:`redundancy.Controller.predicted_distances`; None: no
+    correction). Returns (q_dot, relaxation):
     the relaxation of each joint interval and of each damper row (0 where the limit held).
     """
     import qpsolvers
 
     A, b, lo, hi, C, c_lo, jrel = limited_problem(
-        config, tasks, damping, t, limits, dt=dt, qd_prev=qd_prev, obst=obst
+        config, tasks, damping, t, limits, dt=dt, qd_prev=qd_prev, obst=obst, predicted=predicted
     )
     n = config.robot.n
     r = C.shape[0]
@@ -144,10 +147,13 @@ def tasks_at_period(tasks, dt: float) -> list:
     return out
 
 
-def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None, obst=None):
+def limited_problem(
+    config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None, obst=None, predicted=None
+):
     """The QP of one step in plain numpy: (A, b, lo, hi, C, c_lo, joint relaxations) for
     minimise 1/2 x^T A x - b^T x s.t. lo <= x <= hi, C x >= c_lo (the tasks weighed as
-    :func:`qp_tasks` says)."""
+    :func:`qp_tasks` says; the damper rows corrected by ``predicted``, see
+    :func:`solve_limited`)."""
     from .limits import (
         JointAccelerationLimit,
         JointPositionLimit,
@@ -175,10 +181,25 @@ def limited_problem(config, tasks, damping, t, limits, *, dt=0.01, qd_prev=None,
     lo, hi, jrel = joint_interval(config.q, qd_prev, dt, posargs, vel, acc)
     C = np.zeros((0, n))
     c_lo = np.zeros(0)
+    m = robot.bodies.shape[0]
+    no = 0 if obst is None else len(obst)
     if ObstacleLimit in by and obst is not None and len(obst):
-        Co, lo_o, _ = obstacle_rows(config, obst, by[ObstacleLimit])
+        lim = by[ObstacleLimit]
+        Co, lo_o, info = obstacle_rows(config, obst, lim)
+        if predicted is not None:
+            lo_o = np.array([
+                lim.corrected(lo_o[r], d, predicted[j * no + k], dt)
+                for r, (j, k, d) in enumerate(info)
+            ])  # fmt: skip
         C, c_lo = np.vstack([C, Co]), np.concatenate([c_lo, lo_o])
     if SelfCollisionLimit in by:
-        Cs, lo_s, _ = self_rows(config, by[SelfCollisionLimit])
+        lim = by[SelfCollisionLimit]
+        Cs, lo_s, info = self_rows(config, lim)
+        if predicted is not None:
+            slot = {(int(a), int(b)): p for p, (a, b) in enumerate(robot.self_pairs)}
+            lo_s = np.array([
+                lim.corrected(lo_s[r], d, predicted[m * no + slot[(a, b)]], dt)
+                for r, (a, b, d) in enumerate(info)
+            ])  # fmt: skip
         C, c_lo = np.vstack([C, Cs]), np.concatenate([c_lo, lo_s])
     return A, b, lo, hi, C, c_lo, jrel

@@ -55,7 +55,9 @@ P_LSDI = 43
 P_LSXI = 44
 P_RHO = 45  # slack weight, relative to the largest diagonal entry of A
 P_QPITER = 46  # QP iteration cap
-P_SCALARS = 48
+P_LOCORR = 47  # obstacle limit: 1 corrects each row by the last step's prediction error
+P_LSCORR = 48  # self-collision limit: the same
+P_SCALARS = 50
 # blocks of n after the scalars
 B_WV, B_JLO, B_JHI, B_JBETA, B_JW, B_VMAX = 0, 1, 2, 3, 4, 5
 B_LQLO, B_LQHI, B_LQMARGIN, B_AMAX, B_JTYPE = 6, 7, 8, 9, 10
@@ -118,6 +120,15 @@ DREC = 11
 
 
 @nb.njit(cache=True)
+def state_size(m, o, k):
+    """Floats at the end of the scratch that persist from one step to the next (QP mode):
+    a valid flag, the time the prediction is for (s), the predicted distance (m) of each
+    body-obstacle and self pair (NaN: no damper row), then per damper row of the step its
+    pair slot and feed-forward u^T v (m/s)."""
+    return 2 + 3 * row_capacity(m, o, k)
+
+
+@nb.njit(cache=True)
 def ws_size(n, m, o, k):
     """Scratch floats a step needs for n joints, m bodies, o obstacles and k self pairs (the
     views that :func:`redundancy.compiled.step.views` cuts from it, in order, plus 8 spare)."""
@@ -132,7 +143,7 @@ def ws_size(n, m, o, k):
     qp = 2 * n + n + r * n + 2 * r  # box lo/hi, g, C, row lo/hi
     qp += nv * nv + 3 * nv + r * nv + 2 * r  # the relaxed QP: H, g, lbx, ubx, C, lo, up
     qp += (n + r) + (nv + r) + nv  # multipliers of both QPs, x of the relaxed one
-    return frames + jac + solve + eig + rates + 8 * m + k + dist + qp + 8
+    return frames + jac + solve + eig + rates + 8 * m + k + dist + qp + 8 + state_size(m, o, k)
 
 
 @nb.njit(cache=True)

@@ -28,7 +28,7 @@ from .stages.bodies import bodies_into
 from .stages.common import capsule_bound  # noqa: F401  (re-exported for the tests)
 from .stages.damping import damping_into
 from .stages.joint_limits import joint_limit_rows
-from .stages.limits import collision_rows, joint_box
+from .stages.limits import collision_rows, joint_box, predict_distances
 from .stages.obstacles import obstacle_distances, obstacle_rows
 from .stages.pose import pose_rows
 from .stages.self_collision import self_distances, self_rows
@@ -134,7 +134,10 @@ def step(buf, idx, q, t):
     o_ += 2 * rcap
     lam = ws[o_ : o_ + n + rcap]
     o_ += n + rcap
-    qws = ws[o_:]
+    ns = L.state_size(m, no, npair)
+    wlen = ws.shape[0]
+    qws = ws[o_ : wlen - ns]
+    state = ws[wlen - ns :]  # kept from one step to the next (limits.predict_distances)
     qd = out[:n]
     diag = out[n : n + L.DIAG]
     cmax = L.crit_capacity(n, m, no, npair)
@@ -189,11 +192,15 @@ def step(buf, idx, q, t):
                 qd[i] = 0.0
         joint_box(q, qd, prm, blk, lo, hi, lim)
         nr = collision_rows(
-            Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, rhi, lim, n
+            Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, rhi, lim, n, state, t
         )
         status = solve_limited(
             A, b, lo, hi, C, rlo, rhi, nr, x, g, lam, qws, lim, prm, diag, fws, iws
         )
+        if status == 0:
+            predict_distances(C, x, nr, lim, n, prm, state, t)
+        else:
+            state[0] = 0.0
     else:
         status = solve_wdls(A, b, x, prm, blk, diag)
         diag[L.D_RELAX] = 0.0

@@ -22,6 +22,12 @@ gap per step; at 50 1/s the self pairs cost tracking again; at 30 1/s the seeded
 scenes of tests/test_limits.py need relaxing where the acceleration limits leave the arm
 too little braking). With a period dt > 0.5 / r the default is lowered to
 xi = 0.5 (d_i - d_s) / dt, half the stable bound; a speed given is kept as given.
+
+The row is linear in q_dot and the distance is not, so a step can end closer than
+d + dt d_dot (a link turning while it slides past: 0.4 mm below d_s on the README's scene).
+With ``correct`` (default, ours) each row is tightened by the error the last step's
+prediction of its distance turned out to have (a one-step disturbance observer, applied
+when the steps come every dt; :mod:`redundancy.compiled.stages.limits`).
 """
 
 from __future__ import annotations
@@ -44,6 +50,8 @@ class Damper:
     default_rate: ClassVar[float] = 20.0  # 1/s: xi / (d_i - d_s) when no speed is given
 
     def __post_init__(self) -> None:
+        if not isinstance(getattr(self, "correct", True), bool):
+            raise InputError(f"correct: must be True or False, got {self.correct!r}")
         self.safety = as_scalar(self.safety, "safety", minimum=0.0)
         self.influence = as_scalar(self.influence, "influence", positive=True)
         if self.influence <= self.safety:
@@ -70,6 +78,17 @@ class Damper:
                 f"speed: dt * speed ({dt * self.speed:.4g} m) must be below influence - safety "
                 f"({self.influence - self.safety:.4g} m) for a stable damper"
             )
+
+    def corrected(self, lower: float, d: float, predicted: float, dt: float) -> float:
+        """The row's lower bound ``lower`` (m/s) tightened by the last step's prediction error
+        e = d - predicted (m) when e < 0: lower - max(e, -0.1 (d_i - d_s)) / dt; unchanged
+        when ``correct`` is off or there is no prediction (NaN)."""
+        if not getattr(self, "correct", True) or not np.isfinite(predicted):
+            return lower
+        e = d - predicted
+        if e >= 0.0:
+            return lower
+        return lower - max(e, -0.1 * (self.influence - self.safety)) / dt
 
     def lower_bound(self, d: np.ndarray) -> np.ndarray:
         """The damper's lower bound on d_dot (m/s) at distances d (m)."""

@@ -16,12 +16,14 @@ class ObstacleLimit(Damper):
     closer than ``influence`` (m), approach speed at most ``speed`` (m/s) at ``influence``
     (not given: 20 1/s times ``influence - safety``, 1.8 m/s with the defaults; see
     :mod:`redundancy.limits.damper`). The obstacles are the controller's (those of its
-    ObstacleTask, or ``obstacles`` here when it has none)."""
+    ObstacleTask, or ``obstacles`` here when it has none). ``correct``: tighten each row by
+    the last step's error in predicting its distance (default; see the damper module)."""
 
     safety: float = 0.01
     influence: float = 0.10
     speed: float | None = None
     obstacles: object = None
+    correct: bool = True
 
 
 def obstacle_rows(config, obst: np.ndarray, limit: ObstacleLimit):

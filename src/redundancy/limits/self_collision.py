@@ -16,11 +16,12 @@ class SelfCollisionLimit(Damper):
     """Distances of the robot's self pairs stay above ``safety`` (m), with a damper row per
     pair closer than ``influence`` (m), approach speed at most ``speed`` (m/s) at
     ``influence`` (not given: 25 1/s times ``influence - safety``, 1.125 m/s with the
-    defaults; see :mod:`redundancy.limits.damper`)."""
+    defaults; see :mod:`redundancy.limits.damper`). ``correct`` as for ObstacleLimit."""
 
     safety: float = 0.005
     influence: float = 0.05
     speed: float | None = None
+    correct: bool = True
     default_rate: ClassVar[float] = 25.0
 
 

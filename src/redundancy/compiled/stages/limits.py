@@ -20,6 +20,18 @@ damper row (Faverjon-Tournassoud), with the obstacle's own velocity fed forward:
 
 r = -u^T J(p_a) for a body point p_a, u the unit normal from the arm to the obstacle; for a
 self pair r = u^T (J(p_b) - J(p_a)). Stored as rows C q_dot >= lo.
+
+The row is linear in q_dot, the distance is not: a link that turns while it slides past an
+obstacle ends a step closer than d + dt d_dot says (about 0.08 mm per step on the README's
+scene, which added up to 0.4 mm below d_s). With the correction on (ours; ``correct`` of the
+limits), each step predicts every row's next distance d + dt (r q_dot + u^T v)
+(:func:`predict_distances`), and the next step, when it comes at t + dt, tightens that
+pair's row by the error it then measures, e = d - d_pred < 0 (clipped at 0.1 (d_i - d_s)):
+
+    r q_dot + u^T v >= -xi (d - d_s) / (d_i - d_s) - e / dt
+
+a one-step disturbance observer: a slowly varying error (curvature, an obstacle that moves
+otherwise than its velocity says, a robot that lags its command) is taken off the next step.
 """
 
 from __future__ import annotations
@@ -108,16 +120,39 @@ def _damper(d, ds, di, xi):
     return -xi * (d - ds) / (di - ds)
 
 
+@nb.njit(cache=True, inline="always")
+def _correction(d, pred, span, dt):
+    """e / dt (m/s, <= 0) for the error e = d - pred (m) of the last step's prediction, 0 when
+    there was none or the pair is no closer than predicted; e clipped at -0.1 span."""
+    if not np.isfinite(pred):
+        return 0.0
+    e = d - pred
+    if e >= 0.0:
+        return 0.0
+    return max(e, -0.1 * span) / dt
+
+
 @nb.njit(cache=True)
-def collision_rows(Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, rhi, lim, r0):
+def collision_rows(
+    Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, rhi, lim, r0, state, t
+):
     """Write one damper row per close pair into C, rlo, rhi and ``lim`` from row ``r0`` of
-    ``lim`` (rows 0..n-1 are the joints). Returns the number of rows."""
+    ``lim`` (rows 0..n-1 are the joints), each corrected by its pair's prediction error when
+    the last step predicted for this ``t`` (s) (``state``: see layout.state_size). Returns
+    the number of rows."""
     n = Z.shape[0]
     m = bodies.shape[0]
     no = obst.shape[0]
+    dt = prm[L.P_DT]
+    cap = (state.shape[0] - 2) // 3
+    dpred = state[2 : 2 + cap]
+    rslot = state[2 + cap : 2 + 2 * cap]
+    rff = state[2 + 2 * cap : 2 + 3 * cap]
+    valid = state[0] > 0.0 and abs(t - state[1]) <= 1e-6 * dt
     nr = 0
     if prm[L.P_LOON] > 0.0:
         ds, di, xi = prm[L.P_LODS], prm[L.P_LODI], prm[L.P_LOXI]
+        corr = valid and prm[L.P_LOCORR] > 0.0
         for k in range(no):
             v = obst[k, L.O_VEL : L.O_VEL + 3]
             for j in range(m):
@@ -129,12 +164,18 @@ def collision_rows(Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, 
                 for i in range(n):
                     c[i] = 0.0
                 point_row_into(Z, O, jtype, int(bodies[j, 0]), rec[2:5], u, 1.0, c)
-                rlo[nr] = _damper(rec[1], ds, di, xi) - (u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+                ff = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+                rlo[nr] = _damper(rec[1], ds, di, xi) - ff
+                if corr:
+                    rlo[nr] -= _correction(rec[1], dpred[j * no + k], di - ds, dt)
                 rhi[nr] = np.inf
+                rslot[nr] = j * no + k
+                rff[nr] = ff
                 _lim_row(lim[r0 + nr], L.C_OBST, j, k, rec[1], rlo[nr])
                 nr += 1
     if prm[L.P_LSON] > 0.0:
         ds, di, xi = prm[L.P_LSDS], prm[L.P_LSDI], prm[L.P_LSXI]
+        corr = valid and prm[L.P_LSCORR] > 0.0
         for p in range(pairs.shape[0]):
             rec = sdist[p]
             if rec[0] <= 0.0 or rec[1] >= di:
@@ -146,12 +187,38 @@ def collision_rows(Z, O, jtype, bodies, obst, pairs, prm, odist, sdist, C, rlo, 
             point_row_into(Z, O, jtype, int(bodies[pairs[p, 0], 0]), rec[2:5], u, 1.0, c)
             point_row_into(Z, O, jtype, int(bodies[pairs[p, 1], 0]), rec[5:8], u, -1.0, c)
             rlo[nr] = _damper(rec[1], ds, di, xi)
+            if corr:
+                rlo[nr] -= _correction(rec[1], dpred[m * no + p], di - ds, dt)
             rhi[nr] = np.inf
+            rslot[nr] = m * no + p
+            rff[nr] = 0.0
             _lim_row(lim[r0 + nr], L.C_SELF, pairs[p, 0], pairs[p, 1], rec[1], rlo[nr])
             nr += 1
     for c in range(r0 + nr, lim.shape[0]):
         lim[c, 0] = -1.0
     return nr
+
+
+@nb.njit(cache=True)
+def predict_distances(C, x, nr, lim, r0, prm, state, t):
+    """After a solved QP step at ``t`` (s): each damper row's distance at t + dt to first
+    order, d + dt (r q_dot + u^T v) (m), into its pair's slot of ``state``; NaN for the
+    pairs without a row. The next step's :func:`collision_rows` compares."""
+    n = x.shape[0]
+    dt = prm[L.P_DT]
+    cap = (state.shape[0] - 2) // 3
+    dpred = state[2 : 2 + cap]
+    rslot = state[2 + cap : 2 + 2 * cap]
+    rff = state[2 + 2 * cap : 2 + 3 * cap]
+    for s in range(cap):
+        dpred[s] = np.nan
+    for r in range(nr):
+        dd = rff[r]
+        for i in range(n):
+            dd += C[r, i] * x[i]
+        dpred[int(rslot[r])] = lim[r0 + r, 3] + dt * dd
+    state[0] = 1.0
+    state[1] = t + dt
 
 
 @nb.njit(cache=True, inline="always")
