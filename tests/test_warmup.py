@@ -64,6 +64,8 @@ def test_cold_cache_compiles_the_distance_kernel_in_a_child(tmp_path):
     assert all(v == 1 for v in res["leaves"].values()), res["leaves"]
     assert not res["left"] and res["finite"]
     assert "compiling the control kernels" in run.stderr
+    for stage in ("1/3 kinematics", "2/3 distance kernel", "3/3 the control step"):
+        assert stage in run.stderr, run.stderr  # progress while it compiles
     # warmup finds what numba wrote (its own locator): a second run starts no child
     assert not res["cold_after"], "the step's cache was written where warmup does not look"
     code = "from redundancy.compiled import warmup as w; print(w._bg['started'], w.cache_is_cold())"
@@ -107,3 +109,25 @@ def test_kernels_cached_from_older_sources_are_dropped(tmp_path):
     assert run()[2] == "0"  # the import dropped them before the call
     assert not any(f.exists() for f in stale)
     assert (Path(top) / "redundancy-sources.sha1").read_text() == warmup.sources_stamp()
+
+
+def test_a_first_distance_query_says_it_compiles(tmp_path):
+    """Without the child (one core, or turned off), the first distance query of a process on
+    a cold cache compiles the kernel visibly; the next process, cached, prints nothing."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), REDUNDANCY_BACKGROUND_COMPILE="0")
+    code = (
+        "import redundancy as rd; S = rd.geometry.Sphere; "
+        "print(rd.geometry.distance(S([0, 0, 0], 0.1), S([1, 0, 0], 0.2)).distance)"
+    )
+
+    def run() -> subprocess.CompletedProcess:
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=600)  # fmt: skip
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert abs(float(out.stdout.split()[-1]) - 0.7) < 1e-12
+        return out
+
+    first = run()
+    assert "compiling the distance kernel" in first.stderr
+    assert "distance kernel compiled in" in first.stderr
+    assert "compiling" not in run().stderr

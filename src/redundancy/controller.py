@@ -272,9 +272,13 @@ class Controller:
 
     def _compile_now(self) -> None:
         """Compile (or load) the step kernel with a throw-away copy of the buffers."""
-        _warmup.distance_ready()  # the child compiling the distance kernel, if any
+        _warmup.compile_leaves()  # with the child compiling the distance kernel, if any
         buf, idx = self._buf.copy(), self._idx.copy()
         _step_kernel(buf, idx, np.array(self.robot.home, dtype=float), 0.0)  # writable, as in step
+        if self._motions is not None:  # update_obstacles' kernel, on a copy
+            obst = self.obst.copy()
+            _move_all(obst, self._motions[0], self._motions[1], 0.0, self._tmp.copy())
+        _warmup.compiled_step()
         _warmup.done()
 
     def _pack(self, segments: np.ndarray, obst: np.ndarray) -> None:

@@ -2,7 +2,10 @@
 later runs load them in about a second. Two things make the first run bearable:
 
 * :func:`announce` prints one line to stderr, once per process, when the cache of the step
-  kernel is missing, and :func:`done` reports how long the compile took;
+  kernel is missing, a progress line follows each of the three groups (leaf kernels, the
+  distance kernel, the step: :func:`compile_leaves`, :func:`compiled_step`), and
+  :func:`done` reports how long the compile took; a distance query before any controller
+  says that it waits for, or compiles, the distance kernel;
 * with a second core, :func:`start_background` (called on ``import redundancy``) compiles
   the distance kernel (GJK/EPA and the closed-form pairs: about a third of the compile CPU)
   in a child process, into the same cache, while this process goes on. Whoever needs the
@@ -23,7 +26,7 @@ import sys
 import time
 from pathlib import Path
 
-_state = {"announced": False, "t0": 0.0}
+_state = {"announced": False, "t0": 0.0, "dist": False}
 _bg: dict = {"proc": None, "started": False}
 _ENV = "REDUNDANCY_BACKGROUND_COMPILE"
 
@@ -168,23 +171,78 @@ def leaf_kernels() -> None:
     )  # fmt: skip
 
 
+def _say(text: str) -> None:
+    print(f"redundancy: {text}", file=sys.stderr, flush=True)
+
+
+def _progress(label: str) -> None:
+    """One progress line of the first-run compile, with the time since :func:`announce`
+    (only after it printed)."""
+    if _state["t0"]:
+        _say(f"  {label}: done at {time.perf_counter() - _state['t0']:.0f} s")
+
+
 def distance_ready() -> None:
     """Before this process first needs the distance kernel: if the child is compiling it,
     compile the other leaf kernels meanwhile, then wait for it (at most 10 minutes; past
-    that, or if it failed, this process compiles the kernel itself)."""
+    that, or if it failed, this process compiles the kernel itself). A first distance query
+    made before any controller says on stderr that it waits for (or compiles) the kernel."""
     proc = _bg["proc"]
     if proc is None:
+        _distance_here()
         return
     _bg["proc"] = None
+    _state["dist"] = True
+    t0 = time.perf_counter()
+    said = not _state["t0"] and proc.poll() is None  # a query before any controller
+    if said:
+        _say("compiling the distance kernel on the second core (first run only, about half a "
+             "minute) ...")  # fmt: skip
     try:
-        if proc.poll() is None:
-            leaf_kernels()
+        leaf_kernels()  # needed next anyway; meanwhile the child works
+        _progress("1/3 kinematics, linear algebra, QP solver")
         proc.wait(timeout=600)
+        _progress("2/3 distance kernel (GJK/EPA, on the second core)")
+        if said:
+            _say(f"distance kernel ready after {time.perf_counter() - t0:.0f} s (cached)")
     except subprocess.TimeoutExpired:
         proc.kill()
     except BaseException:  # Ctrl-C while waiting: do not leave the child behind
         proc.kill()
         raise
+
+
+def _distance_here() -> None:
+    """No child: the first distance query of a process, before any controller, on a cold
+    cache, compiles the kernel here and says so (once per process)."""
+    if _state["dist"]:
+        return
+    _state["dist"] = True
+    if _state["t0"] or _cached("distance._pair_distance"):
+        return  # inside the controller's announced compile (compile_leaves), or cached
+    _say("compiling the distance kernel (first run only, about half a minute) ...")
+    t0 = time.perf_counter()
+    distance_kernel()
+    _say(f"distance kernel compiled in {time.perf_counter() - t0:.0f} s (cached)")
+
+
+def compile_leaves() -> None:
+    """The first run's leaf kernels, before the step's own compile, each group reported on
+    stderr: with the child, as :func:`distance_ready`; without it, here, one after the
+    other (the step then finds them compiled)."""
+    if _bg["proc"] is not None:
+        distance_ready()
+        return
+    _state["dist"] = True
+    leaf_kernels()
+    _progress("1/3 kinematics, linear algebra, QP solver")
+    distance_kernel()
+    _progress("2/3 distance kernel (GJK/EPA)")
+
+
+def compiled_step() -> None:
+    """Report the end of the step's own compile."""
+    _progress("3/3 the control step")
 
 
 def announce() -> bool:
