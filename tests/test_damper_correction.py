@@ -105,6 +105,26 @@ def test_correction_on_seeded_balls_crossing_the_path():
     assert short_without >= 2  # the scenes do test the correction
 
 
+def test_correction_absorbs_a_wrong_obstacle_velocity():
+    """A sensor that reports the ball's position but half or none of its velocity
+    (``move_obstacle``): the feed-forward is wrong, the prediction error says by how much."""
+    c0, v, r = np.array(README_BALL[0]), np.array(README_BALL[1]), README_BALL[2]
+    for scale, short in ((0.5, 4e-3), (0.0, 8e-3)):  # measured: 5.2 and 0.8 mm without
+        res = {}
+        for correct in (False, True):
+            ctrl = _controller(correct, c0, v, r)
+            q = ROBOT.home.copy()
+            clear = np.inf
+            for k in range(250):
+                t = 0.01 * k
+                ctrl.move_obstacle(0, c0 + t * v, scale * v)
+                q += 0.01 * ctrl.step(q, t)
+                clear = min(clear, ctrl.value("dmin_obstacle"))
+            res[correct] = clear
+        assert res[False] < DS - short  # the damper trusts the velocity it is told
+        assert res[True] > DS - 1e-4, (scale, res)  # measured 9.999 and 9.967 mm
+
+
 def test_compiled_correction_equals_the_reference():
     pytest.importorskip("qpsolvers")
     ctrl = _controller(True, *README_BALL)
