@@ -31,7 +31,8 @@ pair's row by the error it then measures, e = d - d_pred < 0 (clipped at 0.1 (d_
     r q_dot + u^T v >= -xi (d - d_s) / (d_i - d_s) - e / dt
 
 a one-step disturbance observer: a slowly varying error (curvature, an obstacle that moves
-otherwise than its velocity says, a robot that lags its command) is taken off the next step.
+otherwise than its reported velocity says; tests/test_damper_correction.py) is taken off the
+next step.
 """
 
 from __future__ import annotations
