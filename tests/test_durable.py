@@ -430,3 +430,28 @@ def test_version(capsys):
     from importlib.metadata import version
 
     assert capsys.readouterr().out.strip() == f"redundancy {version('redundancy')}"
+
+
+def test_two_signals_inside_one_write_still_stop_the_run():
+    """Both Ctrl-Cs of a double press land while a log chunk is being written: the first
+    must still stop the run when the write ends (it used to be held until the outputs,
+    so the run went on to the end and its log said "complete"), and the second stays
+    held for the next checkpoint (skip the remaining files)."""
+    from redundancy.outputs import signals
+
+    with signals.handled():
+        with pytest.raises(signals.Interrupted):
+            with signals.deferred():
+                signals._handler(signal.SIGINT, None)
+                signals._handler(signal.SIGINT, None)
+        with signals.deferred():  # the stopped log's marker: written whole, not cut
+            pass
+        with pytest.raises(signals.Interrupted):
+            signals.checkpoint()
+        signals.checkpoint()  # nothing held any more
+        assert signals.received() == 2 and signals.first() == signal.SIGINT
+    with signals.handled():  # one signal inside a write: raised at its end, nothing held
+        with pytest.raises(signals.Interrupted):
+            with signals.deferred():
+                signals._handler(signal.SIGTERM, None)
+        signals.checkpoint()

@@ -35,7 +35,7 @@ class Interrupted(KeyboardInterrupt):
         return 128 + self.signum
 
 
-_state = {"installed": False, "depth": 0, "count": 0, "pending": 0, "first": 0}
+_state = {"installed": False, "depth": 0, "count": 0, "pending": 0, "first": 0, "raised": False}
 
 
 def _handler(signum, frame) -> None:
@@ -43,9 +43,10 @@ def _handler(signum, frame) -> None:
     _state["first"] = _state["first"] or signum
     if _state["count"] >= 3:
         os._exit(128 + signum)  # the user insists: no cleanup (see the module docstring)
-    if _state["depth"] > 0 or _state["count"] > 1:
+    if _state["depth"] > 0 or _state["raised"]:
         _state["pending"] = signum
         return
+    _state["raised"] = True
     raise Interrupted(signum)
 
 
@@ -58,7 +59,7 @@ def handled() -> Iterator[None]:
         yield  # signal.signal works in the main thread only
         return
     old = {s: signal.getsignal(s) for s in SIGNALS}
-    _state.update(installed=True, depth=0, count=0, pending=0, first=0)
+    _state.update(installed=True, depth=0, count=0, pending=0, first=0, raised=False)
     for s in SIGNALS:
         signal.signal(s, _handler)
     try:
@@ -66,7 +67,7 @@ def handled() -> Iterator[None]:
     finally:
         for s, h in old.items():
             signal.signal(s, h if h is not None else signal.SIG_DFL)
-        _state.update(installed=False, depth=0, count=0, pending=0, first=0)
+        _state.update(installed=False, depth=0, count=0, pending=0, first=0, raised=False)
 
 
 @contextmanager
@@ -78,8 +79,13 @@ def deferred() -> Iterator[None]:
         yield
     finally:
         _state["depth"] -= 1
-    if _state["depth"] == 0 and _state["count"] == 1 and _state["pending"]:
-        signum, _state["pending"] = _state["pending"], 0
+    if _state["depth"] == 0 and _state["pending"] and not _state["raised"]:
+        # the first stop request: raise it now, even when a second signal came during the
+        # same write (that one stays held for checkpoint(): skip the remaining files)
+        signum = _state["pending"]
+        if _state["count"] < 2:
+            _state["pending"] = 0
+        _state["raised"] = True
         raise Interrupted(signum)
 
 
@@ -87,6 +93,7 @@ def checkpoint() -> None:
     """Raise a held signal (between two output files)."""
     if _state["pending"] and _state["depth"] == 0:
         signum, _state["pending"] = _state["pending"], 0
+        _state["raised"] = True
         raise Interrupted(signum)
 
 
