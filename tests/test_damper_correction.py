@@ -10,6 +10,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from test_limits import _coal_min, _scenario
 
 import redundancy as rd
 from redundancy.compiled import layout as L
@@ -44,17 +45,22 @@ def _controller(correct: bool, centre, velocity, radius, dt=0.01) -> rd.Controll
     return rd.Controller(ROBOT, tasks, damping, solver="qp", limits=limits, dt=dt)
 
 
-def _run(ctrl: rd.Controller, steps: int = 250) -> tuple[float, float, int]:
-    """(smallest arm-ball distance m, largest position error m, relaxed steps)."""
+def _run(ctrl: rd.Controller, steps: int = 250, coal: bool = False) -> tuple[float, float, int]:
+    """(smallest arm-ball distance m, largest position error m, relaxed steps); with
+    ``coal``, the distance is coal's at every configuration reached (independent of ours)."""
     q = ROBOT.home.copy()
     clear, ep, relaxed = np.inf, 0.0, 0
     for k in range(steps):
         t = 0.01 * k
         ctrl.update_obstacles(t)
         q += 0.01 * ctrl.step(q, t)
-        clear = min(clear, ctrl.value("dmin_obstacle"))
         ep = max(ep, ctrl.value("ep_norm"))
         relaxed += ctrl.value("relaxed") > 0
+        if coal:
+            ctrl.update_obstacles(t + 0.01)  # the ball where it is when q is reached
+            clear = min(clear, _coal_min(ROBOT, q, ctrl.obst[0, :8])[0])
+        else:
+            clear = min(clear, ctrl.value("dmin_obstacle"))
     return clear, ep, relaxed
 
 
@@ -81,8 +87,8 @@ def _seeded_balls(count: int, seed: int = 1):
 
 
 def test_correction_keeps_the_floor_on_the_readme_scene():
-    off = _run(_controller(False, *README_BALL))
-    on = _run(_controller(True, *README_BALL))
+    off = _run(_controller(False, *README_BALL), coal=True)
+    on = _run(_controller(True, *README_BALL), coal=True)
     assert off[2] == on[2] == 0  # feasible all along: the floor is promised
     assert off[0] < DS - 2e-4  # the linear row alone ends 0.37 mm short (measured)
     assert on[0] > DS - 2e-5
@@ -186,17 +192,7 @@ def test_correct_flag_checked_in_python_and_scenarios(tmp_path):
         rd.SelfCollisionLimit(correct="no")
     ctrl = _controller(False, *README_BALL)
     assert ctrl.prm[L.P_LOCORR] == 0.0 and ctrl.prm[L.P_LSCORR] == 0.0
-    base = """
-name = "t"
-robot = "panda"
-duration = 0.05
-[tasks.position]
-weight = 1e3
-gain = 1.0
-[solver]
-mode = "qp"
-[limits.self_collision]
-"""
+    base = _scenario('[solver]\nmode = "qp"\n[limits.self_collision]\n')
     sc = rd.build_scenario(tomllib.loads(base + "correct = false\n"), tmp_path)
     assert sc.controller.limits[0].correct is False
     assert sc.controller.prm[L.P_LSCORR] == 0.0

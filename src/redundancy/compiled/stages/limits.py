@@ -122,6 +122,14 @@ def _damper(d, ds, di, xi):
 
 
 @nb.njit(cache=True, inline="always")
+def _state_views(state):
+    """(predicted distance per pair slot, pair slot per row, feed-forward per row) of the
+    persistent ``state`` (layout.state_size; state[0] valid flag, state[1] its time)."""
+    cap = (state.shape[0] - 2) // 3
+    return state[2 : 2 + cap], state[2 + cap : 2 + 2 * cap], state[2 + 2 * cap : 2 + 3 * cap]
+
+
+@nb.njit(cache=True, inline="always")
 def _correction(d, pred, span, dt):
     """e / dt (m/s, <= 0) for the error e = d - pred (m) of the last step's prediction, 0 when
     there was none or the pair is no closer than predicted; e clipped at -0.1 span."""
@@ -145,10 +153,7 @@ def collision_rows(
     m = bodies.shape[0]
     no = obst.shape[0]
     dt = prm[L.P_DT]
-    cap = (state.shape[0] - 2) // 3
-    dpred = state[2 : 2 + cap]
-    rslot = state[2 + cap : 2 + 2 * cap]
-    rff = state[2 + 2 * cap : 2 + 3 * cap]
+    dpred, rslot, rff = _state_views(state)
     valid = state[0] > 0.0 and abs(t - state[1]) <= 1e-6 * dt
     nr = 0
     if prm[L.P_LOON] > 0.0:
@@ -207,11 +212,8 @@ def predict_distances(C, x, nr, lim, r0, prm, state, t):
     pairs without a row. The next step's :func:`collision_rows` compares."""
     n = x.shape[0]
     dt = prm[L.P_DT]
-    cap = (state.shape[0] - 2) // 3
-    dpred = state[2 : 2 + cap]
-    rslot = state[2 + cap : 2 + 2 * cap]
-    rff = state[2 + 2 * cap : 2 + 3 * cap]
-    for s in range(cap):
+    dpred, rslot, rff = _state_views(state)
+    for s in range(dpred.shape[0]):
         dpred[s] = np.nan
     for r in range(nr):
         dd = rff[r]
