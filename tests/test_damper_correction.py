@@ -183,6 +183,8 @@ def test_prediction_is_the_next_distance_to_first_order():
     ctrl.step(q, 1.2)
     ctrl.dt = 0.02  # a prediction for the old period no longer applies
     assert ctrl.predicted_distances(1.21) is None
+    with pytest.raises(InputError, match="^t"):
+        ctrl.predicted_distances("soon")
 
 
 def test_correct_flag_checked_in_python_and_scenarios(tmp_path):

@@ -424,8 +424,9 @@ class Controller:
         body j and obstacle k at j * o + k, then self pair p at m * o + p; NaN where the
         pair had no damper row. None when the last step was not a solved QP step at
         t - dt (then the next step applies no correction; see ObstacleLimit.correct)."""
+        t = as_scalar(t, "t")
         st = self._state
-        if st[0] <= 0.0 or abs(float(t) - st[1]) > 1e-6 * self.dt:
+        if st[0] <= 0.0 or abs(t - st[1]) > 1e-6 * self.dt:
             return None
         cap = (st.shape[0] - 2) // 3
         return st[2 : 2 + cap].copy()
