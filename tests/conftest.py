@@ -1,8 +1,15 @@
 """Shared fixtures."""
 
-import pytest
+import os
 
-import redundancy as rd
+# the tests hold the compiled kernels to their references: a cold cache compiles them here
+# (with progress) instead of running them interpreted meanwhile; test_interpreted.py and
+# test_warmup.py try both first runs in fresh processes
+os.environ["REDUNDANCY_FIRST_RUN"] = "compile"
+
+import pytest  # noqa: E402
+
+import redundancy as rd  # noqa: E402
 from redundancy.reproduce import scenario_dir
 
 

@@ -18,7 +18,6 @@ from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
 from .compiled import warmup as _warmup
 from .compiled.motion import MOT
-from .compiled.motion import move_all as _move_all
 from .compiled.step import (
     I_AXES,
     I_BODIES,
@@ -39,7 +38,6 @@ from .compiled.step import (
     I_WS,
     qp_sizes,
 )
-from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError, UnreachableError
@@ -267,6 +265,8 @@ class Controller:
         )
         self._tmp = np.zeros(8)
         self._pack(self.path.segments, obst)
+        # the compiled step, or None while a first run's kernels run interpreted (warmup)
+        self._kern = _step_kernel if _warmup.kernel("step", "step")[1] else None
         if _warmup.announce():  # a cold cache: compile now, visibly, not in the first step
             self._compile_now()
 
@@ -277,7 +277,7 @@ class Controller:
         _step_kernel(buf, idx, np.array(self.robot.home, dtype=float), 0.0)  # writable, as in step
         if self._motions is not None:  # update_obstacles' kernel, on a copy
             obst = self.obst.copy()
-            _move_all(obst, self._motions[0], self._motions[1], 0.0, self._tmp.copy())
+            _warmup.call("motion", "move_all", obst, *self._motions, 0.0, self._tmp.copy())
         _warmup.compiled_step()
         _warmup.done()
 
@@ -393,7 +393,12 @@ class Controller:
             q = self._qbuf
         if t.__class__ is not float:
             t = as_scalar(t, "t")
-        status = _step_kernel(self._buf, self._idx, q, t)
+        kern = self._kern
+        if kern is None:  # a first run, interpreted until the background compile is done
+            kern, compiled = _warmup.kernel("step", "step")
+            if compiled:
+                self._kern = kern
+        status = kern(self._buf, self._idx, q, t)
         if status == 4:
             as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
@@ -403,8 +408,11 @@ class Controller:
     def run_chunk(self, q: np.ndarray, k0: int, m: int, dt: float, dsl, rows, frames, obs, crits):
         """Steps k0 .. k0 + m - 1 of a run in one compiled call (see
         :func:`redundancy.compiled.run.run_chunk`); None when the obstacles move by a motion
-        the compiled layer does not know. Used by :func:`redundancy.simulate`."""
+        the compiled layer does not know, or on a first run until the background compile
+        is done (the steps then go one by one). Used by :func:`redundancy.simulate`."""
         if self._motions is None or "step" in vars(self):  # a motion or a step of one's own
+            return None
+        if self._kern is None or _warmup.run_pending():  # a first run: step by step
             return None
         from .compiled.run import run_chunk
 
@@ -519,7 +527,7 @@ class Controller:
             v = as_array(velocity, "velocity", (3,))
         if k.__class__ is not int:
             k = as_index(k, "obstacle index", 0, max(self.obst.shape[0] - 1, 0))
-        if not _move_obstacle(self.obst, k, p, v):
+        if not _warmup.call("step", "move_obstacle", self.obst, k, p, v):
             as_array(p, "position", (3,))
             as_array(v, "velocity", (3,))
             raise InputError(f"obstacle index must be in 0..{self.obst.shape[0] - 1}, got {k}")
@@ -530,7 +538,7 @@ class Controller:
             if t.__class__ is not float or not -_BIG < t < _BIG:  # (NaN fails it too)
                 t = as_scalar(t, "t")
             if self._motions is not None:
-                _move_all(self.obst, self._motions[0], self._motions[1], t, self._tmp)
+                _warmup.call("motion", "move_all", self.obst, *self._motions, t, self._tmp)
             else:
                 self.obst[:] = obstacle_rows(self.obstacle_task.obstacles, t)
 

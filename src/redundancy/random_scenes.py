@@ -47,9 +47,9 @@ def crossing_scene(
     (``duration`` = 2 approach / speed unless given, s), moving at a speed drawn in
     ``speed`` (m/s); the pose is held with the README's weights."""
     from .compiled import warmup
-    from .compiled.distance import prim_distance
 
     warmup.distance_ready()
+    prim_distance = warmup.kernel("distance", "prim_distance")[0]
     rng = np.random.default_rng(seed)
     q0 = robot.home
     T0 = robot.fk(q0)

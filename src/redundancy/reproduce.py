@@ -704,6 +704,12 @@ def reproduce(out_dir, only=None, progress: bool = False) -> dict:
     for k in keys:
         if k not in FIGURES:
             raise InputError(f"--only: unknown figure {k!r}; choose from {list(FIGURES)}")
+    # thousands of steps and two 420-run sweeps: on a first run, waiting for the background
+    # compile (both cores) beats stepping interpreted meanwhile (80 s against 122 s cold,
+    # docs/performance.md "First run")
+    from .compiled import warmup
+
+    warmup.wait_compiled()
     runs = _Runs(progress)
     files, rows = [], []
     for k in keys:

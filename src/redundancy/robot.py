@@ -15,7 +15,7 @@ from typing import IO, Any
 import numpy as np
 
 from ._validate import as_array, as_index, describe, holds_bool
-from .compiled import kinematics as ck
+from .compiled import warmup as _warmup
 from .exceptions import ModelError
 from .model.dh import dh_chain
 
@@ -236,7 +236,9 @@ class Robot:
         """
         F = np.empty((self.n + 1, 4, 4))
         qa = np.array(self._q(q), dtype=np.float64)  # writable, so one compiled signature
-        ck.frames_into(self.P, self.axes, self.jtype, qa, F, np.empty((4, 4)))
+        _warmup.call(
+            "kinematics", "frames_into", self.P, self.axes, self.jtype, qa, F, np.empty((4, 4)),
+        )  # fmt: skip
         return F
 
     def fk(self, q) -> np.ndarray:
@@ -248,7 +250,10 @@ class Robot:
         n = self.n
         F, Z, O, J = np.empty((n + 1, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n))
         qa = np.array(q, dtype=np.float64)  # writable, so one compiled signature
-        ck.kinematics_into(self.P, self.axes, self.jtype, qa, F, np.empty((4, 4)), Z, O, J)
+        _warmup.call(
+            "kinematics", "kinematics_into", self.P, self.axes, self.jtype, qa, F,
+            np.empty((4, 4)), Z, O, J,
+        )  # fmt: skip
         return F, Z, O, J
 
     def jacobian(self, q) -> np.ndarray:
@@ -266,7 +271,10 @@ class Robot:
         n = self.n
         _, Z, O, _ = self._kinematics(q)
         Jp = np.empty((3, n))
-        ck.point_jacobian_into(Z, O, self.jtype, int(link), np.array(p, dtype=np.float64), Jp)
+        _warmup.call(
+            "kinematics", "point_jacobian_into", Z, O, self.jtype, int(link),
+            np.array(p, dtype=np.float64), Jp,
+        )  # fmt: skip
         return Jp
 
     def bodies_world(self, q) -> np.ndarray:

@@ -1,5 +1,18 @@
 """First run: numba compiles the control kernels once and caches them next to the sources;
-later runs load them in about a second. Two things make the first run bearable:
+later runs load them in about a second. By default a first run does not wait for it:
+
+* on ``import redundancy`` with a cold cache and a way to start a process,
+  :func:`start_background` starts one that compiles every kernel the library calls from
+  Python into the cache (:func:`compile_all`, about a minute), holding a lock file there so
+  that other processes (a second script, Dask workers) wait for it instead of compiling too;
+* until it is done, :func:`kernel` and :func:`call` hand out the same kernels run by the
+  interpreter (:mod:`redundancy.compiled.interpreted`: same source, same buffers, about 2 ms
+  a step instead of 7 us), with one line on stderr saying so, and the compiled kernels once
+  the cache is complete, with a second line; the background process goes on if the program
+  ends first, so the next run starts compiled.
+
+``REDUNDANCY_FIRST_RUN=compile`` (the tests set it) waits for the compile instead, in this
+process, as follows; so does a process that cannot start another:
 
 * :func:`announce` prints one line to stderr, once per process, when the cache of the step
   kernel is missing, a progress line follows each of the three groups (leaf kernels, the
@@ -14,12 +27,15 @@ later runs load them in about a second. Two things make the first run bearable:
   child and loads its result from the cache instead of compiling it a second time.
 
 Our design (numba has no parallel compile); docs/performance.md, "First run", has the
-measurements. ``REDUNDANCY_BACKGROUND_COMPILE=0`` turns the child off.
+measurements. ``REDUNDANCY_BACKGROUND_COMPILE=0`` turns every child off (and so the
+interpreted first steps).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib
 import os
 import subprocess
 import sys
@@ -29,6 +45,9 @@ from pathlib import Path
 _state = {"announced": False, "t0": 0.0, "dist": False}
 _bg: dict = {"proc": None, "started": False}
 _ENV = "REDUNDANCY_BACKGROUND_COMPILE"
+_MODE = "REDUNDANCY_FIRST_RUN"  # "interpret" (default) or "compile"
+# interpreted first steps: on while the background compile runs
+_tw: dict = {"on": False, "proc": None, "t0": 0.0, "next": 0.0, "said": False, "retried": False}
 
 
 _HERE = Path(__file__).resolve().parent
@@ -62,9 +81,12 @@ def _locate() -> None:
 
 
 def sources_stamp() -> str:
-    """A hash of every source file of the compiled layer."""
+    """A hash of every source file of the compiled layer's kernels (not of this module
+    nor of the interpreter's loader, which hold none)."""
     h = hashlib.sha1()
     for f in sorted(_HERE.rglob("*.py")):
+        if f.parent == _HERE and f.name in ("warmup.py", "interpreted.py"):
+            continue
         h.update(f.relative_to(_HERE).as_posix().encode())
         h.update(f.read_bytes())
     return h.hexdigest()
@@ -111,10 +133,14 @@ def cache_is_cold() -> bool:
 
 
 def start_background() -> bool:
-    """Start compiling the distance kernel in a child process when its cache is missing and
-    a second core is there; True when started. Called once, on ``import redundancy``."""
-    if _bg["proc"] is not None or os.environ.get(_ENV, "1") == "0":
+    """On a cold cache: start the background compile of every kernel, and run interpreted
+    until it is done (unless ``REDUNDANCY_FIRST_RUN=compile``); else start compiling the
+    distance kernel in a child process when its cache is missing and a second core is there.
+    True when a child was started. Called once, on ``import redundancy``."""
+    if _bg["proc"] is not None or _tw["on"] or os.environ.get(_ENV, "1") == "0":
         return False
+    if os.environ.get(_MODE, "interpret") != "compile" and cache_is_cold():
+        return _start_compile_all()
     if (os.cpu_count() or 1) < 2 or _cached("distance._pair_distance"):
         return False
     env = dict(os.environ, **{_ENV: "0"})  # the child must not start one of its own
@@ -131,6 +157,206 @@ def start_background() -> bool:
         return False
     _bg["started"] = True
     return True
+
+
+def _spawn(code: str, **kw) -> subprocess.Popen | None:
+    env = dict(os.environ, **{_MODE: "compile"})  # a child compiles; it never interprets
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-c", code],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            **kw,
+        )
+    except OSError:  # no child processes here
+        return None
+
+
+def _lock_path() -> Path:
+    return _cache_dirs()[0] / "redundancy-compile.lock"
+
+
+def _compiling() -> bool:
+    """True while some process holds the compile lock (False where flock is missing)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: only our own child's exit tells
+        return _tw["proc"] is not None and _tw["proc"].poll() is None
+    try:
+        with open(_lock_path(), "a") as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                return True
+            fcntl.flock(f, fcntl.LOCK_UN)
+            return False
+    except OSError:  # no cache folder to lock in: numba cannot cache either
+        return False
+
+
+def _start_compile_all() -> bool:
+    """Start the background compile (none if another process's is running) and turn the
+    interpreted kernels on; False, and nothing on, where no process can be started."""
+    try:
+        _lock_path().parent.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False  # a read-only install: no cache to fill, compile here as before
+    proc = None
+    if not _compiling():
+        code = "from redundancy.compiled.warmup import compile_all; compile_all()"
+        proc = _spawn(code, start_new_session=True)  # not stopped by this program's Ctrl-C
+        if proc is None:
+            return False
+    _tw.update(on=True, proc=proc, t0=time.perf_counter(), next=0.0)
+    return proc is not None
+
+
+def compile_all() -> None:
+    """The background compile: every kernel the library calls from Python, with the
+    library's own argument types (a controller with every task and limit, a short
+    simulation, the robot's kinematics, the self-pair distances), into the cache, holding
+    the compile lock. Its own import starts the distance kernel's child, as any compile."""
+    lock = None
+    try:
+        import fcntl
+
+        lock = open(_lock_path(), "a")
+        fcntl.flock(lock, fcntl.LOCK_EX)
+    except (ImportError, OSError):
+        pass
+    import numpy as np
+
+    import redundancy as rd
+    from redundancy.model.pairs import pair_distances
+
+    robot = rd.robots.panda()  # the kinematics kernels
+    q = robot.home.copy()
+    T0 = robot.fk(q)
+    robot.jacobian(q)
+    robot.point_jacobian(q, robot.n, np.zeros(3))
+    path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.05, 0, 0], T0[:3, :3], 0.05)
+    ball = rd.MovingObstacle(rd.geometry.Sphere([0.3, 0.4, 0.5], 0.07), soi_margin=0.03,
+                             motion=rd.Linear([0.0, -0.2, 0.0]))  # fmt: skip
+    tasks = [rd.PositionTask(path), rd.OrientationTask(path),
+             rd.JointLimitTask(robot.lower, robot.upper), rd.ObstacleTask([ball]),
+             rd.SelfCollisionTask()]  # fmt: skip
+    # the leaf kernels, the distance kernel (its child), the step and update_obstacles'
+    ctrl = rd.Controller(robot, tasks, rd.VariableDamping(0.5, 20.0), solver="qp")
+    ctrl.update_obstacles(0.0)
+    ctrl.step(q, 0.0)
+    ctrl.move_obstacle(0, np.array([0.3, 0.4, 0.5]), np.array([0.0, -0.2, 0.0]))
+    pair_distances(robot, q, robot.self_pairs)
+    # READY is cached now: the interpreted processes switch; then what simulate() adds
+    rd.simulate(ctrl, q, 0.03)
+    if lock is not None:
+        lock.close()
+
+
+def _say_twin() -> None:
+    if not _tw["said"]:
+        _tw["said"] = True
+        _say("first run: numba compiles the kernels in a background process (about a minute, "
+             "once; later runs start in about a second); meanwhile the same kernels run in the "
+             "interpreter, about 2 ms a step")  # fmt: skip
+
+
+# what a controller and the robot call, compiled first by compile_all: once all are cached,
+# an interpreted process switches (simulate's whole-run kernel follows; see run_pending)
+READY = (
+    "kinematics.frames_into",
+    "kinematics.kinematics_into",
+    "kinematics.point_jacobian_into",
+    "step.step",
+    "step.move_obstacle",
+    "motion.move_all",
+    "distance.prim_distance",
+    "distance.batch_distance",
+)
+
+
+def _ready_cached() -> bool:
+    return all(_cached(k) for k in READY)
+
+
+def run_pending() -> bool:
+    """True while a process compiles, so that simulate's whole-run kernel may not be
+    cached yet: :meth:`redundancy.Controller.run_chunk` then steps one by one."""
+    if not _tw["t0"]:
+        return False  # this process never ran interpreted (the compile itself, the tests)
+    return _tw["proc"] is not None and _tw["proc"].poll() is None or _compiling()
+
+
+def _twin_ready() -> bool:
+    """Poll the background compile (at most every 0.2 s); True once the compiled kernels
+    can be used, turning the interpreted ones off for good."""
+    now = time.perf_counter()
+    if now < _tw["next"]:
+        return False
+    _tw["next"] = now + 0.2
+    if not _ready_cached():
+        proc = _tw["proc"]
+        if proc is not None and proc.poll() is None:
+            return False  # ours still runs (it may not hold the lock yet)
+        if _compiling():
+            return False  # another process's
+    if not _ready_cached() and not _tw["retried"]:
+        _tw["retried"] = True  # the compile died (killed, out of memory): once more
+        _tw["proc"] = _spawn(
+            "from redundancy.compiled.warmup import compile_all; compile_all()",
+            start_new_session=True,
+        )
+        if _tw["proc"] is not None:
+            return False
+    _tw["on"] = False
+    if _tw["said"]:
+        took = time.perf_counter() - _tw["t0"]
+        if not _ready_cached():
+            _say("the background compile did not finish: compiling here (about a minute)")
+        else:
+            _say(f"kernels compiled in the background in {took:.0f} s (cached); "
+                 "compiled from here on")  # fmt: skip
+    return True
+
+
+def wait_compiled() -> None:
+    """Block until the background compile has made the compiled kernels usable, saying so
+    once; at once when this process is not interpreting. For a sweep's client, whose chunk
+    sizes come from a timed run and whose workers should start compiled."""
+    if _tw["on"] and not _twin_ready():
+        if not _tw["said"]:
+            _tw["said"] = True
+            _say("first run: waiting for numba to compile the kernels in a background process "
+                 "(about a minute, once; later runs start in about a second) ...")  # fmt: skip
+        while _tw["on"] and not _twin_ready():
+            time.sleep(0.2)
+
+
+def interpreting() -> bool:
+    """True while this process runs the interpreted kernels (a first run, compiling)."""
+    return _tw["on"] and not _twin_ready()
+
+
+@functools.cache
+def _compiled_module(mod: str):
+    return importlib.import_module(f"redundancy.compiled.{mod}")
+
+
+def kernel(mod: str, name: str):
+    """``(fn, compiled)``: the kernel ``name`` of ``redundancy.compiled.<mod>`` to call from
+    Python, compiled, or interpreted while the first run's background compile goes on."""
+    if _tw["on"] and not _twin_ready():
+        from . import interpreted
+
+        _say_twin()
+        return functools.partial(interpreted.call, getattr(interpreted.module(mod), name)), False
+    return getattr(_compiled_module(mod), name), True
+
+
+def call(mod: str, name: str, *args):
+    """Call the kernel ``name`` of ``redundancy.compiled.<mod>`` as :func:`kernel` picks it."""
+    return kernel(mod, name)[0](*args)
 
 
 def distance_kernel() -> None:
@@ -187,6 +413,8 @@ def distance_ready() -> None:
     compile the other leaf kernels meanwhile, then wait for it (at most 10 minutes; past
     that, or if it failed, this process compiles the kernel itself). A first distance query
     made before any controller says on stderr that it waits for (or compiles) the kernel."""
+    if _tw["on"]:
+        return  # the background compile's; the interpreted kernels meanwhile
     proc = _bg["proc"]
     if proc is None:
         _distance_here()
@@ -250,6 +478,9 @@ def announce() -> bool:
     if _state["announced"]:
         return False
     _state["announced"] = True
+    if interpreting():
+        _say_twin()
+        return False
     if not cache_is_cold():
         return False
     cores = "both cores" if _bg["started"] else "one core"

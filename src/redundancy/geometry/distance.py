@@ -13,7 +13,6 @@ import numpy as np
 
 from ..compiled import warmup as _warmup
 from ..compiled.distance import OUT_SIZE
-from ..compiled.distance import prim_distance as _prim_distance
 from ..exceptions import InputError
 from .primitives import Primitive, _Shape
 
@@ -65,6 +64,6 @@ def distance(a: Primitive, b: Primitive) -> DistanceResult:
                          f"{type(b).__name__}")  # fmt: skip
     _warmup.distance_ready()
     out = np.empty(OUT_SIZE)
-    d = _prim_distance(a._row, b._row, out)
+    d = _warmup.call("distance", "prim_distance", a._row, b._row, out)
     out.flags.writeable = False
     return DistanceResult(float(d), out[1:4], out[4:7], out[7:10])

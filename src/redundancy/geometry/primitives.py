@@ -196,9 +196,9 @@ def _encloses(soi: _Shape, shape: _Shape) -> bool:
     of ``shape`` lies inside ``soi`` by more than a rounding margin (an SOI equal to or
     smaller than its obstacle fails)."""
     from ..compiled import warmup
-    from ..compiled.distance import prim_distance
 
     warmup.distance_ready()
+    prim_distance = warmup.kernel("distance", "prim_distance")[0]
     pts = _surface_points(shape)
     tol = 1e-9 * (1.0 + float(np.max(np.abs(pts))))
     out = np.empty(10)

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..compiled.distance import batch_distance
+from ..compiled import warmup as _warmup
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -56,7 +56,7 @@ def pair_distances(robot: Robot, q: np.ndarray, pairs: np.ndarray) -> np.ndarray
         return np.zeros(0)
     W = world_rows(robot, q)
     out = np.empty((pairs.shape[0], 10))
-    batch_distance(W, W, pairs, out)
+    _warmup.call("distance", "batch_distance", W, W, pairs, out)
     return out[:, 0].copy()
 
 

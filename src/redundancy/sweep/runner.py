@@ -114,7 +114,11 @@ def run_chunk(runs: list[dict], run_fn: RunFn = run_one) -> list[dict]:
 def warm(scenario: dict, base_dir: str) -> float:
     """Compile (or load from numba's on-disk cache) the kernels with a 1-step run of
     ``scenario``, then time one full run (s). Called in the client before the workers
-    start, so the workers load the cache instead of compiling."""
+    start, so the workers load the cache instead of compiling; on a first run it waits for
+    the background compile (not timing the interpreted kernels)."""
+    from ..compiled import warmup
+
+    warmup.wait_compiled()
     warm_worker(scenario, base_dir)
     t0 = time.perf_counter()
     try:

@@ -9,7 +9,6 @@ import numpy as np
 
 from .._validate import as_array
 from ..compiled import warmup as _warmup
-from ..compiled.distance import prim_distance as _prim_distance
 from ..reference import kinematics as rk
 from ..robot import Robot
 
@@ -21,7 +20,7 @@ def row_distance(a: np.ndarray, b: np.ndarray):
     holding the compiled step to these tasks tests the step's own math."""
     _warmup.distance_ready()
     out = np.empty(10)
-    h = _prim_distance(a, b, out)
+    h = _warmup.call("distance", "prim_distance", a, b, out)
     return h, out[1:4], out[4:7], out[7:10]
 
 
