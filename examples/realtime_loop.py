@@ -47,7 +47,8 @@ def main() -> None:
     )
     dt = 1.0 / args.rate
     q = robot.home.copy()
-    ctrl.step(q, 0.0)  # compile / load the kernel before the loop
+    rd.wait_compiled()  # a first run: not on the interpreted kernels (about 2 ms a step)
+    ctrl.step(q, 0.0)  # load the kernel before the loop
     n = int(args.seconds * args.rate)
     step_us = np.empty(n)
     misses = 0

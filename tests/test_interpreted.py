@@ -193,3 +193,56 @@ def test_a_cold_first_run_steps_at_once_then_switches_to_the_compiled_kernels(tm
     )  # fmt: skip
     assert again.returncode == 0 and again.stdout.split() == ["False", "False"], again
     assert "redundancy:" not in again.stderr, again.stderr
+
+
+class _Proc:
+    """A child process as far as warmup looks at it: its exit code, None while it runs."""
+
+    def __init__(self, rc):
+        self.rc = rc
+
+    def poll(self):
+        return self.rc
+
+
+def _twin_state(monkeypatch, proc):
+    from redundancy.compiled import warmup as w
+
+    for key, value in dict(proc=proc, t0=1.0, next=0.0, said=True, retried=False).items():
+        monkeypatch.setitem(w._tw, key, value)
+    monkeypatch.setitem(w._tw, "on", True)
+    monkeypatch.setattr(w, "TWIN", True)
+    monkeypatch.setattr(w, "_compiling", lambda: False)
+    return w
+
+
+def test_a_background_compile_that_dies_is_retried_once_then_compiled_here(monkeypatch, capsys):
+    w = _twin_state(monkeypatch, _Proc(1))  # it died before the kernels were cached
+    monkeypatch.setattr(w, "_ready_cached", lambda: False)
+    spawned = []
+    monkeypatch.setattr(w, "_start_child", lambda: spawned.append(_Proc(None)) or spawned[-1])
+    fn, compiled = w.kernel("distance", "prim_distance")
+    assert not compiled and len(spawned) == 1  # started once more; interpreted meanwhile
+    a, b = np.r_[SPHERE, 0, 0, 0, 0, 0, 0, 0.1], np.r_[SPHERE, 1, 0, 0, 1, 0, 0, 0.2]
+    assert abs(fn(a, b, np.zeros(10)) - 0.7) < 1e-12
+    w._tw["next"] = 0.0
+    assert w.interpreting()  # the second one runs
+    spawned[0].rc = 1
+    w._tw["next"] = 0.0
+    assert not w.interpreting() and not w.TWIN  # it died too: compiled (here) from now on
+    assert len(spawned) == 1
+    assert "did not finish" in capsys.readouterr().err
+    assert w.kernel("distance", "prim_distance") == (prim_distance, True)
+
+
+def test_the_switch_comes_when_the_kernels_are_cached(monkeypatch, capsys):
+    w = _twin_state(monkeypatch, _Proc(None))  # still compiling (the whole-run kernel)
+    cached = {"now": False}
+    monkeypatch.setattr(w, "_ready_cached", lambda: cached["now"])
+    assert w.interpreting()
+    cached["now"] = True
+    assert w.interpreting()  # polled at most every 0.2 s
+    w._tw["next"] = 0.0
+    assert not w.interpreting()
+    assert "compiled from here on" in capsys.readouterr().err
+    assert w.run_pending()  # the child still runs: simulate steps one by one meanwhile

@@ -10,6 +10,7 @@ joint-limit, obstacle and self-collision avoidance, in SI units (m, rad, s).
 """
 
 from . import geometry, limits, robots
+from .compiled.warmup import wait_compiled
 from .controller import Controller, LimitRow
 from .damping import FixedDamping, VariableDamping
 from .exceptions import (
@@ -83,4 +84,5 @@ __all__ = [
     "simulate",
     "solve",
     "solve_limited",
+    "wait_compiled",
 ]

@@ -18,6 +18,7 @@ from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
 from .compiled import warmup as _warmup
 from .compiled.motion import MOT
+from .compiled.motion import move_all as _move_all
 from .compiled.step import (
     I_AXES,
     I_BODIES,
@@ -38,6 +39,7 @@ from .compiled.step import (
     I_WS,
     qp_sizes,
 )
+from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError, UnreachableError
@@ -527,7 +529,8 @@ class Controller:
             v = as_array(velocity, "velocity", (3,))
         if k.__class__ is not int:
             k = as_index(k, "obstacle index", 0, max(self.obst.shape[0] - 1, 0))
-        if not _warmup.call("step", "move_obstacle", self.obst, k, p, v):
+        mo = _warmup.kernel("step", "move_obstacle")[0] if _warmup.TWIN else _move_obstacle
+        if not mo(self.obst, k, p, v):
             as_array(p, "position", (3,))
             as_array(v, "velocity", (3,))
             raise InputError(f"obstacle index must be in 0..{self.obst.shape[0] - 1}, got {k}")
@@ -538,7 +541,8 @@ class Controller:
             if t.__class__ is not float or not -_BIG < t < _BIG:  # (NaN fails it too)
                 t = as_scalar(t, "t")
             if self._motions is not None:
-                _warmup.call("motion", "move_all", self.obst, *self._motions, t, self._tmp)
+                mv = _warmup.kernel("motion", "move_all")[0] if _warmup.TWIN else _move_all
+                mv(self.obst, self._motions[0], self._motions[1], t, self._tmp)
             else:
                 self.obst[:] = obstacle_rows(self.obstacle_task.obstacles, t)
 

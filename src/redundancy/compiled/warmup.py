@@ -48,6 +48,8 @@ _ENV = "REDUNDANCY_BACKGROUND_COMPILE"
 _MODE = "REDUNDANCY_FIRST_RUN"  # "interpret" (default) or "compile"
 # interpreted first steps: on while the background compile runs
 _tw: dict = {"on": False, "proc": None, "t0": 0.0, "next": 0.0, "said": False, "retried": False}
+TWIN = False  # _tw["on"], as a module global: the controller's per-call check
+_COMPILE_ALL = "from redundancy.compiled.warmup import compile_all; compile_all()"
 
 
 _HERE = Path(__file__).resolve().parent
@@ -159,19 +161,41 @@ def start_background() -> bool:
     return True
 
 
-def _spawn(code: str, **kw) -> subprocess.Popen | None:
+def _set_twin(on: bool) -> None:
+    global TWIN
+    _tw["on"] = TWIN = on
+
+
+def _spawn(code: str, log: Path | None = None, **kw) -> subprocess.Popen | None:
+    """``python -c code`` in the background, with this package first on its path (a program
+    may have found it by sys.path alone); its stderr into ``log`` when given."""
     env = dict(os.environ, **{_MODE: "compile"})  # a child compiles; it never interprets
+    root = str(_HERE.parents[1])
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    try:
+        err = open(log, "w") if log is not None else subprocess.DEVNULL  # noqa: SIM115
+    except OSError:
+        err = subprocess.DEVNULL
     try:
         return subprocess.Popen(
             [sys.executable, "-c", code],
             env=env,
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
+            stderr=err,
             **kw,
         )
     except OSError:  # no child processes here
         return None
+    finally:
+        if err is not subprocess.DEVNULL:
+            err.close()  # the child has its own copy
+
+
+def _start_child() -> subprocess.Popen | None:
+    """The background compile, in a session of its own (this program's Ctrl-C does not
+    stop it), its messages in the cache folder's ``redundancy-compile.log``."""
+    return _spawn(_COMPILE_ALL, _lock_path().with_suffix(".log"), start_new_session=True)
 
 
 def _lock_path() -> Path:
@@ -205,11 +229,11 @@ def _start_compile_all() -> bool:
         return False  # a read-only install: no cache to fill, compile here as before
     proc = None
     if not _compiling():
-        code = "from redundancy.compiled.warmup import compile_all; compile_all()"
-        proc = _spawn(code, start_new_session=True)  # not stopped by this program's Ctrl-C
+        proc = _start_child()
         if proc is None:
             return False
-    _tw.update(on=True, proc=proc, t0=time.perf_counter(), next=0.0)
+    _tw.update(proc=proc, t0=time.perf_counter(), next=0.0)
+    _set_twin(True)
     return proc is not None
 
 
@@ -303,17 +327,15 @@ def _twin_ready() -> bool:
             return False  # another process's
     if not _ready_cached() and not _tw["retried"]:
         _tw["retried"] = True  # the compile died (killed, out of memory): once more
-        _tw["proc"] = _spawn(
-            "from redundancy.compiled.warmup import compile_all; compile_all()",
-            start_new_session=True,
-        )
+        _tw["proc"] = _start_child()
         if _tw["proc"] is not None:
             return False
-    _tw["on"] = False
+    _set_twin(False)
     if _tw["said"]:
         took = time.perf_counter() - _tw["t0"]
         if not _ready_cached():
-            _say("the background compile did not finish: compiling here (about a minute)")
+            _say("the background compile did not finish (its messages: "
+                 f"{_lock_path().with_suffix('.log')}): compiling here, about a minute")
         else:
             _say(f"kernels compiled in the background in {took:.0f} s (cached); "
                  "compiled from here on")  # fmt: skip
@@ -321,9 +343,11 @@ def _twin_ready() -> bool:
 
 
 def wait_compiled() -> None:
-    """Block until the background compile has made the compiled kernels usable, saying so
-    once; at once when this process is not interpreting. For a sweep's client, whose chunk
-    sizes come from a timed run and whose workers should start compiled."""
+    """Wait for the compiled kernels: on a first run (an empty numba cache), block until
+    the background compile has cached them, saying so once on stderr (about a minute);
+    otherwise return at once. For a real-time loop, which should not start on the
+    interpreted kernels (about 2 ms a step), and for batch jobs (``redundancy reproduce``, a
+    sweep's client), which finish sooner when both cores compile first."""
     if _tw["on"] and not _twin_ready():
         if not _tw["said"]:
             _tw["said"] = True
