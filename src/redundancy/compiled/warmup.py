@@ -142,20 +142,15 @@ def start_background() -> bool:
     if _bg["proc"] is not None or _tw["on"] or os.environ.get(_ENV, "1") == "0":
         return False
     if os.environ.get(_MODE, "interpret") != "compile" and cache_is_cold():
-        return _start_compile_all()
+        if _start_compile_all():
+            return True
+        if _tw["on"]:
+            return False  # another program's compile runs: interpreted until it is done
     if (os.cpu_count() or 1) < 2 or _cached("distance._pair_distance"):
         return False
-    env = dict(os.environ, **{_ENV: "0"})  # the child must not start one of its own
     code = "from redundancy.compiled.warmup import distance_kernel; distance_kernel()"
-    try:
-        _bg["proc"] = subprocess.Popen(
-            [sys.executable, "-c", code],
-            env=env,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-    except OSError:  # no child processes here: compile in this process when needed
+    _bg["proc"] = _spawn(code, env={_ENV: "0"})  # the child must not start one of its own
+    if _bg["proc"] is None:  # no child processes here: compile in this process when needed
         return False
     _bg["started"] = True
     return True
@@ -166,10 +161,10 @@ def _set_twin(on: bool) -> None:
     _tw["on"] = TWIN = on
 
 
-def _spawn(code: str, log: Path | None = None, **kw) -> subprocess.Popen | None:
+def _spawn(code: str, log: Path | None = None, env=None, **kw) -> subprocess.Popen | None:
     """``python -c code`` in the background, with this package first on its path (a program
-    may have found it by sys.path alone); its stderr into ``log`` when given."""
-    env = dict(os.environ, **{_MODE: "compile"})  # a child compiles; it never interprets
+    may have found it by sys.path alone) and ``env`` added; its stderr into ``log``."""
+    env = dict(os.environ, **{_MODE: "compile"}, **(env or {}))  # a child never interprets
     root = str(_HERE.parents[1])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
     try:
