@@ -4,6 +4,7 @@ cache a program steps at once on it while a background process compiles, then sw
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import subprocess
@@ -89,6 +90,10 @@ def _twin_run(ctrl, q0, steps, dt=0.01):
     ids=["readme-qp", "readme-wdls", "rediestro-cylinder"],
 )
 def test_interpreted_step_equals_the_compiled_step(make):
+    # the twin really is interpreted (a loader that handed back numba's kernels would pass)
+    for mod, name in (("step", "step"), ("stages.obstacles", "obstacle_distances"),
+                      ("qp", "solve_qp"), ("views", "view2")):  # fmt: skip
+        assert inspect.isfunction(getattr(interpreted.module(mod), name)), (mod, name)
     ctrl = make()
     worst_qd, worst_out, dq = _twin_run(ctrl, ctrl.robot.home.copy(), 120)
     assert worst_qd < 1e-9 and worst_out < 1e-9 and dq < 1e-9, (worst_qd, worst_out, dq)
@@ -99,6 +104,7 @@ def test_interpreted_step_equals_the_compiled_step(make):
 def test_interpreted_distance_equals_the_compiled_kernel():
     """Every pair kind, the GJK/EPA cylinder pairs included, overlapping or apart."""
     tw = interpreted.module("distance").prim_distance
+    assert inspect.isfunction(tw) and inspect.isfunction(interpreted.module("distance")._gjk_epa)
     rng = np.random.default_rng(3)
     kinds = (SPHERE, CAPSULE, CYLINDER)
     worst, overlapping = 0.0, 0
@@ -147,7 +153,7 @@ COLD = textwrap.dedent(
     first = time.perf_counter() - t0
     interp = warmup.interpreting()
     # a second program meanwhile: it waits for this compile instead of starting its own
-    code = "from redundancy.compiled import warmup as w; print(w._tw['on'], w._tw['proc'] is None)"
+    code = "from redundancy.compiled import warmup as w; print(w.TWIN, w._tw['proc'] is None)"
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
     while warmup.interpreting() and time.perf_counter() - t0 < 800:
         time.sleep(0.5)
@@ -188,7 +194,7 @@ def test_a_cold_first_run_steps_at_once_then_switches_to_the_compiled_kernels(tm
     # the next program finds the kernels cached: compiled from the start, nothing said
     again = subprocess.run(
         [sys.executable, "-c", "from redundancy.compiled import warmup as w; "
-         "import redundancy as rd; rd.robots.panda(); print(w._tw['on'], w.interpreting())"],
+         "import redundancy as rd; rd.robots.panda(); print(w.TWIN, w.interpreting())"],
         env=env, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert again.returncode == 0 and again.stdout.split() == ["False", "False"], again
@@ -210,7 +216,6 @@ def _twin_state(monkeypatch, proc):
 
     for key, value in dict(proc=proc, t0=1.0, next=0.0, said=True, retried=False).items():
         monkeypatch.setitem(w._tw, key, value)
-    monkeypatch.setitem(w._tw, "on", True)
     monkeypatch.setattr(w, "TWIN", True)
     monkeypatch.setattr(w, "_compiling", lambda: False)
     return w
@@ -246,3 +251,14 @@ def test_the_switch_comes_when_the_kernels_are_cached(monkeypatch, capsys):
     assert not w.interpreting()
     assert "compiled from here on" in capsys.readouterr().err
     assert w.run_pending()  # the child still runs: simulate steps one by one meanwhile
+
+
+def test_an_unknown_first_run_mode_is_named_and_the_default_taken(monkeypatch, capsys):
+    from redundancy.compiled import warmup as w
+
+    monkeypatch.setenv("REDUNDANCY_FIRST_RUN", "compiled")
+    assert w._first_run_mode() == "interpret"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "REDUNDANCY_FIRST_RUN" in err[0] and "'compiled'" in err[0], err
+    monkeypatch.setenv("REDUNDANCY_FIRST_RUN", "compile")
+    assert w._first_run_mode() == "compile" and not capsys.readouterr().err

@@ -75,7 +75,6 @@ class _Numba(types.ModuleType):
     def __init__(self) -> None:
         super().__init__("numba")
         self.njit = _njit
-        self.jit = _njit
         self.carray = lambda a, shape: a[: int(np.prod(shape))].reshape(shape)
 
     def __getattr__(self, name):

@@ -47,14 +47,15 @@ _bg: dict = {"proc": None, "started": False}
 _ENV = "REDUNDANCY_BACKGROUND_COMPILE"
 _MODE = "REDUNDANCY_FIRST_RUN"  # "interpret" (default) or "compile"
 # interpreted first steps: on while the background compile runs
-_tw: dict = {"on": False, "proc": None, "t0": 0.0, "next": 0.0, "said": False, "retried": False}
-TWIN = False  # _tw["on"], as a module global: the controller's per-call check
+_tw: dict = {"proc": None, "t0": 0.0, "next": 0.0, "said": False, "retried": False}
+TWIN = False  # True while the interpreted kernels are on (a module global: one cheap check)
 _COMPILE_ALL = "from redundancy.compiled.warmup import compile_all; compile_all()"
 
 
 _HERE = Path(__file__).resolve().parent
 
 
+@functools.cache
 def _cache_dirs() -> list[Path]:
     """Where numba keeps this package's kernels, asked of numba's own cache locator (the
     ``__pycache__`` beside the sources, ``NUMBA_CACHE_DIR``, or a user-wide folder when the
@@ -134,17 +135,27 @@ def cache_is_cold() -> bool:
     return not _cached("step.step")
 
 
+def _first_run_mode() -> str:
+    """``REDUNDANCY_FIRST_RUN``: "interpret" (the default) or "compile"; any other value is
+    said on stderr, naming the variable, and taken as the default."""
+    mode = os.environ.get(_MODE, "interpret")
+    if mode not in ("interpret", "compile"):
+        _say(f"{_MODE} must be 'interpret' or 'compile', got {mode!r}; using 'interpret'")
+        return "interpret"
+    return mode
+
+
 def start_background() -> bool:
     """On a cold cache: start the background compile of every kernel, and run interpreted
     until it is done (unless ``REDUNDANCY_FIRST_RUN=compile``); else start compiling the
     distance kernel in a child process when its cache is missing and a second core is there.
     True when a child was started. Called once, on ``import redundancy``."""
-    if _bg["proc"] is not None or _tw["on"] or os.environ.get(_ENV, "1") == "0":
+    if _bg["proc"] is not None or TWIN or os.environ.get(_ENV, "1") == "0":
         return False
-    if os.environ.get(_MODE, "interpret") != "compile" and cache_is_cold():
+    if _first_run_mode() == "interpret" and cache_is_cold():
         if _start_compile_all():
             return True
-        if _tw["on"]:
+        if TWIN:
             return False  # another program's compile runs: interpreted until it is done
     if (os.cpu_count() or 1) < 2 or _cached("distance._pair_distance"):
         return False
@@ -158,7 +169,7 @@ def start_background() -> bool:
 
 def _set_twin(on: bool) -> None:
     global TWIN
-    _tw["on"] = TWIN = on
+    TWIN = on
 
 
 def _spawn(code: str, log: Path | None = None, env=None, **kw) -> subprocess.Popen | None:
@@ -314,25 +325,25 @@ def _twin_ready() -> bool:
     if now < _tw["next"]:
         return False
     _tw["next"] = now + 0.2
-    if not _ready_cached():
+    ready = _ready_cached()
+    if not ready:
         proc = _tw["proc"]
         if proc is not None and proc.poll() is None:
             return False  # ours still runs (it may not hold the lock yet)
         if _compiling():
             return False  # another process's
-    if not _ready_cached() and not _tw["retried"]:
-        _tw["retried"] = True  # the compile died (killed, out of memory): once more
-        _tw["proc"] = _start_child()
-        if _tw["proc"] is not None:
-            return False
+        if not _tw["retried"]:
+            _tw["retried"] = True  # the compile died (killed, out of memory): once more
+            _tw["proc"] = _start_child()
+            if _tw["proc"] is not None:
+                return False
     _set_twin(False)
     if _tw["said"]:
-        took = time.perf_counter() - _tw["t0"]
-        if not _ready_cached():
+        if not ready:
             _say("the background compile did not finish (its messages: "
                  f"{_lock_path().with_suffix('.log')}): compiling here, about a minute")
         else:
-            _say(f"kernels compiled in the background in {took:.0f} s (cached); "
+            _say(f"kernels compiled in the background in {now - _tw['t0']:.0f} s (cached); "
                  "compiled from here on")  # fmt: skip
     return True
 
@@ -343,18 +354,18 @@ def wait_compiled() -> None:
     otherwise return at once. For a real-time loop, which should not start on the
     interpreted kernels (about 2 ms a step), and for batch jobs (``redundancy reproduce``, a
     sweep's client), which finish sooner when both cores compile first."""
-    if _tw["on"] and not _twin_ready():
+    if interpreting():
         if not _tw["said"]:
             _tw["said"] = True
             _say("first run: waiting for numba to compile the kernels in a background process "
                  "(about a minute, once; later runs start in about a second) ...")  # fmt: skip
-        while _tw["on"] and not _twin_ready():
+        while interpreting():
             time.sleep(0.2)
 
 
 def interpreting() -> bool:
     """True while this process runs the interpreted kernels (a first run, compiling)."""
-    return _tw["on"] and not _twin_ready()
+    return TWIN and not _twin_ready()
 
 
 @functools.cache
@@ -365,7 +376,7 @@ def _compiled_module(mod: str):
 def kernel(mod: str, name: str):
     """``(fn, compiled)``: the kernel ``name`` of ``redundancy.compiled.<mod>`` to call from
     Python, compiled, or interpreted while the first run's background compile goes on."""
-    if _tw["on"] and not _twin_ready():
+    if interpreting():
         from . import interpreted
 
         _say_twin()
@@ -432,7 +443,7 @@ def distance_ready() -> None:
     compile the other leaf kernels meanwhile, then wait for it (at most 10 minutes; past
     that, or if it failed, this process compiles the kernel itself). A first distance query
     made before any controller says on stderr that it waits for (or compiles) the kernel."""
-    if _tw["on"]:
+    if TWIN:
         return  # the background compile's; the interpreted kernels meanwhile
     proc = _bg["proc"]
     if proc is None:
