@@ -33,13 +33,17 @@ from .path import Path
 from .robot import Robot
 from .scenario import build_scenario, load_scenario
 from .simulation import SimResult, simulate
-from .solver import solve, solve_limited
+from .solver import solve, solve_levels, solve_limited
 from .tasks import (
     Configuration,
+    FrameTask,
     JointLimitTask,
+    JointTask,
     ObstacleTask,
     OrientationTask,
     PositionTask,
+    PostureTask,
+    RelativeFrameTask,
     SelfCollisionTask,
 )
 from .tasks.obstacles import MovingObstacle
@@ -51,10 +55,12 @@ __all__ = [
     "Controller",
     "DivergenceError",
     "FixedDamping",
+    "FrameTask",
     "InputError",
     "JointAccelerationLimit",
     "JointLimitTask",
     "JointPositionLimit",
+    "JointTask",
     "JointVelocityLimit",
     "LimitRow",
     "Linear",
@@ -66,7 +72,9 @@ __all__ = [
     "Path",
     "Periodic",
     "PositionTask",
+    "PostureTask",
     "RedundancyError",
+    "RelativeFrameTask",
     "Robot",
     "ScenarioError",
     "SelfCollisionLimit",
@@ -83,6 +91,7 @@ __all__ = [
     "robots",
     "simulate",
     "solve",
+    "solve_levels",
     "solve_limited",
     "wait_compiled",
 ]

@@ -22,10 +22,13 @@ from .compiled.motion import move_all as _move_all
 from .compiled.step import (
     I_AXES,
     I_BODIES,
+    I_HWS,
     I_K,
     I_LEN,
     I_M,
     I_N,
+    I_NLEV,
+    I_NT,
     I_O,
     I_OBST,
     I_OUT,
@@ -36,6 +39,8 @@ from .compiled.step import (
     I_QPF,
     I_QPI,
     I_S,
+    I_SALL,
+    I_TAB,
     I_WS,
     qp_sizes,
 )
@@ -61,9 +66,13 @@ from .tasks import (
     PositionTask,
     SelfCollisionTask,
 )
+from .tasks.frame import FrameTarget, FrameTask
 from .tasks.obstacles import motion_table, obstacle_rows
 from .tasks.orientation import FORMS
 from .tasks.position import gain_at_period
+from .tasks.posture import JointTask, PostureTask
+from .tasks.relative import RelativeFrameTask
+from .tasks.table import pack_task, write_target
 
 _F64 = np.dtype(np.float64)
 _BIG = float(np.finfo(float).max)
@@ -155,16 +164,24 @@ class Controller:
         self.damping = FixedDamping(1.0) if damping is None else damping
         n = robot.n
         kinds: dict[type, object] = {}
+        table: list = []  # every task outside the book's main task and its three others
+        pos = ori = None
         for task in self.tasks:
-            if type(task) in kinds:
-                raise InputError(f"at most one {type(task).__name__} per controller")
-            if not isinstance(
-                task,
-                PositionTask | OrientationTask | JointLimitTask | ObstacleTask | SelfCollisionTask,
-            ):
+            if not isinstance(task, _TASK_TYPES):
                 raise InputError(f"the compiled controller cannot run {type(task).__name__}")
-            kinds[type(task)] = task
-        pos, ori = kinds.get(PositionTask), kinds.get(OrientationTask)
+            if isinstance(task, JointLimitTask | ObstacleTask | SelfCollisionTask):
+                if type(task) in kinds:
+                    raise InputError(f"at most one {type(task).__name__} per controller")
+                kinds[type(task)] = task
+            elif isinstance(task, PositionTask) and pos is None and _on_path_tip(task, robot):
+                pos = task
+            elif isinstance(task, OrientationTask) and ori is None and _on_path_tip(task, robot):
+                ori = task
+            else:
+                table.append(task)
+        if pos is not None and ori is not None and pos.path is not ori.path:
+            table.append(ori)  # a second path: the orientation runs from the table
+            ori = None
         jl, ob, sc = (
             kinds.get(JointLimitTask),
             kinds.get(ObstacleTask),
@@ -173,8 +190,16 @@ class Controller:
         for task in (pos, ori):
             if task is not None:
                 _check_reach(robot, task.path)
-        if pos is not None and ori is not None and pos.path is not ori.path:
-            raise InputError("the position and orientation tasks must share one Path")
+        self._table_tasks = table
+        # priorities: the distinct levels given, in order, become levels 0 .. nlev - 1
+        given = sorted({int(getattr(t, "priority", 0)) for t in self.tasks} or {0})
+        self._levels = {p: i for i, p in enumerate(given)}
+        self.n_levels = len(given)
+        if self.n_levels > 1 and speed_limits:
+            raise InputError(
+                "speed_limits: WDLS's uniform scaling takes one priority level; "
+                "with priorities use solver='qp' and a JointVelocityLimit"
+            )
         self.obstacle_task = ob
         self.path = (
             (pos or ori).path
@@ -184,6 +209,11 @@ class Controller:
         prm = np.zeros(L.P_SCALARS + L.N_BLOCKS * n)
         blk = prm[L.P_SCALARS :].reshape(L.N_BLOCKS, n)
         self._pose_tasks = (pos, ori)
+        lev = self._levels
+        prm[L.P_NULLTOL] = 1e-9
+        for slot, task in ((L.P_LEVP, pos), (L.P_LEVO, ori), (L.P_LEVJ, jl), (L.P_LEVOB, ob),
+                           (L.P_LEVS, sc)):  # fmt: skip
+            prm[slot] = lev[task.priority] if task is not None else 0
         if pos is not None:
             prm[L.P_POSON] = 1.0
             prm[L.P_WP : L.P_WP + 3] = pos.weight
@@ -266,11 +296,50 @@ class Controller:
             motion_table(obstacles) if obstacles else (np.zeros((0, MOT)), np.zeros((1, 4)))
         )
         self._tmp = np.zeros(8)
+        self._tab0, self._segs = self._task_table()
         self._pack(self.path.segments, obst)
+        self._bind()
         # the compiled step, or None while a first run's kernels run interpreted (warmup)
         self._kern = _step_kernel if _warmup.kernel("step", "step")[1] else None
         if _warmup.announce():  # a cold cache: compile now, visibly, not in the first step
             self._compile_now()
+
+    def _task_table(self) -> tuple[np.ndarray, list]:
+        """The packed task table and the path segments of its tasks (after the main path's)."""
+        n = self.robot.n
+        rows, segs = [], []
+        seg0 = self.path.segments.shape[0]
+        dt = float(self._prm0[L.P_DT])
+        for task in self._table_tasks:
+            row, sg = pack_task(task, self.robot, self._levels[task.priority], seg0, dt)
+            rows.append(row)
+            segs += sg
+            seg0 += sum(x.shape[0] for x in sg)
+        width = int(L.task_width(n))
+        return (np.array(rows) if rows else np.zeros((0, width))), segs
+
+    def _bind(self) -> None:
+        """Let ``task.set_target`` reach this controller's packed rows between steps."""
+        for k, task in enumerate(self._table_tasks):
+            if hasattr(task, "_bindings"):
+                task._bindings.writers.append(lambda t, k=k: write_target(self.tab[k], t))
+        for task in self._pose_tasks:
+            if task is not None:
+                task._bindings.writers.append(self._hold_main)
+
+    def _hold_main(self, task) -> None:
+        """A main-path task given a target: every segment of the main path holds it (no
+        allocation; the other sub-task keeps following its own part of the path)."""
+        from .compiled.pose import SEG_K, SEG_P0, SEG_P1, SEG_PHI, SEG_R0
+
+        seg = self.segments
+        if isinstance(task, PositionTask):
+            seg[:, SEG_P0 : SEG_P0 + 3] = task._p
+            seg[:, SEG_P1 : SEG_P1 + 3] = task._p
+        else:
+            seg[:, SEG_R0 : SEG_R0 + 9] = task._R.ravel()
+            seg[:, SEG_K : SEG_K + 3] = (0.0, 0.0, 1.0)
+            seg[:, SEG_PHI] = 0.0
 
     def _compile_now(self) -> None:
         """Compile (or load) the step kernel with a throw-away copy of the buffers."""
@@ -289,16 +358,21 @@ class Controller:
         robot = self.robot
         n, m = robot.n, robot.bodies.shape[0]
         o, k = obst.shape[0], self._pairs0.shape[0]
+        tab = getattr(self, "tab", self._tab0).copy()
+        rcap = int(L.row_capacity(m, o, k))
+        segs_all = np.vstack([segments] + self._segs) if self._segs else segments
         parts = [
             ("P", robot.P),
             ("axes", robot.axes),
             ("bodies", robot.bodies),
-            ("segments", segments),
+            ("segments_all", segs_all),
             ("obst", obst),
             ("prm", getattr(self, "prm", self._prm0).copy()),
             ("ws", np.zeros(int(L.ws_size(n, m, o, k)))),
             ("out", np.zeros(int(L.out_size(n, m, o, k)))),
             ("qpf", np.zeros(int(qp_sizes(n, m, o, k)[0]))),
+            ("tab", tab),
+            ("hws", np.zeros(int(L.levels_size(n, rcap)))),
         ]
         sizes = [np.asarray(a).size for _, a in parts]
         offsets = np.concatenate([[0], np.cumsum(sizes)])
@@ -306,7 +380,8 @@ class Controller:
         nqi = int(qp_sizes(n, m, o, k)[1])
         idx = np.zeros(I_LEN + 2 * k + nqi, dtype=np.int64)
         idx[[I_N, I_M, I_O, I_K, I_S]] = n, m, o, k, segments.shape[0]
-        slots = (I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_QPF)
+        idx[[I_NT, I_NLEV, I_SALL]] = len(tab), self.n_levels, segs_all.shape[0]
+        slots = (I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_QPF, I_TAB, I_HWS)
         for j, slot in enumerate(slots):
             idx[slot] = offsets[j]
         idx[I_PAIRS] = I_LEN
@@ -317,6 +392,7 @@ class Controller:
             view[...] = a
             setattr(self, name, view)
         self._buf, self._idx = buf, idx
+        self.segments = self.segments_all[: segments.shape[0]]
         self.pairs = self._pairs0
         self.qd = self.out[:n]
         self.diag = self.out[n : n + L.DIAG]
@@ -401,6 +477,7 @@ class Controller:
             if compiled:
                 self._kern = kern
         status = kern(self._buf, self._idx, q, t)
+        self._qlast = q
         if status == 4:
             as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
@@ -446,6 +523,9 @@ class Controller:
         for task, slot in zip(self._pose_tasks, (L.P_KP, L.P_KO), strict=True):
             if task is not None and not task.gain_given:  # a gain given stays as packed
                 prm[slot] = gain_at_period(task, float(prm[L.P_DT]))
+        for k, task in enumerate(self._table_tasks if hasattr(self, "tab") else ()):
+            if isinstance(task, FrameTarget) and not task.gain_given:
+                self.tab[k, L.T_GAIN] = gain_at_period(task, float(prm[L.P_DT]))
 
     @property
     def dt(self) -> float:
@@ -614,6 +694,39 @@ class Controller:
             W[j, 7] = b[8]
         return min((row_distance(W[a], W[b])[0] for a, b in self.pairs), default=float("inf"))
 
+    @property
+    def residuals(self) -> np.ndarray:
+        """Each priority level's weighted rate residual |W^1/2 (J q_dot - x_r)| in the last
+        step (one per level, 0 first), over its pose, frame, posture and joint rows: 0 where
+        the level was met exactly. A view, overwritten by the next step."""
+        return self.diag[L.D_RES : L.D_RES + self.n_levels]
+
+    @property
+    def levels_solved(self) -> int:
+        """How many priority levels the last step solved: the first, plus each lower one
+        that had freedom left by the levels above (and, with solver "qp", a feasible QP)."""
+        return int(self.diag[L.D_LSOLVED])
+
+    def task_error(self, task) -> np.ndarray:
+        """The last step's error of ``task``: [e_P (m); e_O (rad)] (6,) of a frame task
+        (position, orientation or frame; world axes), q_ref - q of a joint task."""
+        if task is not None and task in self._pose_tasks:
+            return np.concatenate([self.position_error, self.orientation_error])
+        for k, t in enumerate(self._table_tasks):
+            if t is task:
+                row = self.tab[k]
+                if isinstance(t, PostureTask | JointTask):
+                    n = self.robot.n
+                    q0 = L.T_J + 6 * n
+                    return row[q0 : q0 + n] - self._last_q()
+                return row[L.T_EP : L.T_EP + 6].copy()
+        raise InputError("task_error: the task is not one of this controller's tasks")
+
+    def _last_q(self) -> np.ndarray:
+        """q of the last step, from the step's own frames: solved back from the joint
+        tasks' stored reference rates (x_r = K (q_ref - q)) is fragile, so keep q."""
+        return self._qlast
+
     def active(self) -> list[Constraint]:
         """The additional tasks active in the last step."""
         out = []
@@ -631,6 +744,28 @@ class Controller:
                 )
             )
         return out
+
+
+_TASK_TYPES = (
+    PositionTask,
+    OrientationTask,
+    FrameTask,
+    PostureTask,
+    JointTask,
+    RelativeFrameTask,
+    JointLimitTask,
+    ObstacleTask,
+    SelfCollisionTask,
+)
+
+
+def _on_path_tip(task, robot: Robot) -> bool:
+    """Whether a position or orientation task is the book's main task: along a path, on the
+    end effector itself (the step's pose stage, eqs. 3.3.3-3.3.11)."""
+    if task.path is None:
+        return False
+    k, T = task.link_index(robot)
+    return k == robot.n and np.array_equal(T, np.eye(4))
 
 
 @dataclass(frozen=True)
@@ -693,4 +828,7 @@ DIAG_NAMES = {
     "n_limits": L.D_NLIM,
     "n_limit_rows": L.D_NROWS,
     "qp_status": L.D_QP,
+    "n_levels": L.D_NLEV,
+    "levels_solved": L.D_LSOLVED,
+    "residual_0": L.D_RES,
 }

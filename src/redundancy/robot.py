@@ -14,9 +14,9 @@ from typing import IO, Any
 
 import numpy as np
 
-from ._validate import as_array, as_index, describe, holds_bool
+from ._validate import as_array, as_index, cut, describe, holds_bool
 from .compiled import warmup as _warmup
-from .exceptions import ModelError
+from .exceptions import InputError, ModelError
 from .model.dh import dh_chain
 
 
@@ -45,6 +45,8 @@ class Robot:
         body_links: for URDF arms, the URDF link each body comes from (else empty).
         pair_report: for URDF arms, the body pairs left out of ``self_pairs`` and why,
             ``((i, j), reason)`` (see :mod:`redundancy.model.pairs`).
+        named_frames: for URDF arms, each link rigid with the chain: name -> (k, T), the
+            link's frame is ``frames(q)[k] @ T`` (see :meth:`link_frame`).
     """
 
     name: str
@@ -62,6 +64,7 @@ class Robot:
     joint_types: tuple[str, ...] = ()
     body_links: tuple[str, ...] = ()
     pair_report: tuple[tuple[tuple[int, int], str], ...] = ()
+    named_frames: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
@@ -261,6 +264,31 @@ class Robot:
         end-effector origin, then angular velocity (rad/s), both in the world frame
         (eqs. 3.3.3 and 3.3.5)."""
         return self._kinematics(self._q(q))[3]
+
+    def link_frame(self, link, name: str = "link") -> tuple[int, np.ndarray]:
+        """(k, T): the frame of ``link`` is ``frames(q)[k] @ T`` (4x4, m).
+
+        ``link`` is an index k into ``frames(q)`` (0 the base, n the end effector), the name
+        ``"link<k>"`` of one, or, for URDF arms, the name of any link rigid with the chain
+        (``named_frames``). An unknown link is a one-line error naming ``name``."""
+        if isinstance(link, str):
+            if link in self.named_frames:
+                k, T = self.named_frames[link]
+                return int(k), np.array(T, dtype=float)
+            if link.startswith("link") and link[4:].isdigit() and int(link[4:]) <= self.n:
+                return int(link[4:]), np.eye(4)
+            known = list(self.named_frames) or [f"link0..link{self.n}"]
+            raise InputError(
+                f"{name}: {self.name} has no link {link!r} (links: {cut(', '.join(known))})"
+            )
+        if isinstance(link, bool) or not isinstance(link, int | np.integer):
+            raise InputError(f"{name}: must be a link index or name, got {describe(link)}")
+        if not 0 <= int(link) <= self.n:
+            raise InputError(
+                f"{name}: {self.name} has links 0..{self.n} (0 base, {self.n} end effector), "
+                f"got {int(link)}"
+            )
+        return int(link), np.eye(4)
 
     def point_jacobian(self, q, link: int, point) -> np.ndarray:
         """Linear Jacobian (3, n) of a world ``point`` (m) fixed to ``link`` (0 = base):

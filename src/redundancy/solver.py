@@ -203,3 +203,71 @@ def limited_problem(
             ])  # fmt: skip
         C, c_lo = np.vstack([C, Cs]), np.concatenate([c_lo, lo_s])
     return A, b, lo, hi, C, c_lo, jrel
+
+
+def solve_levels(
+    config: Configuration,
+    tasks,
+    damping,
+    t: float = 0.0,
+    *,
+    limits=None,
+    dt: float = 0.01,
+    obst=None,
+    tol: float = 1e-9,
+):
+    """Plain-numpy reference of the strict priorities (``priority=`` on the tasks): the
+    levels solved one after another, each under the task rates of the levels above and, with
+    ``limits``, under the hard limits (solved with daqp through qpsolvers: test oracles, not
+    dependencies of the library). Level l minimises 1/2 q_dot^T (A_l + W_v) q_dot - b_l^T
+    q_dot subject to B q_dot = B x_{l-1}, B an orthonormal basis (numpy's SVD) of the range
+    of the stacked tasks above (eigenvalues above ``tol`` of the largest); the first level
+    is :func:`solve` or :func:`solve_limited`. Returns (q_dot, levels solved)."""
+    import qpsolvers
+
+    n = config.robot.n
+    given = sorted({int(getattr(tk, "priority", 0)) for tk in tasks} or {0})
+    if limits is not None:
+        tasks = tasks_at_period(qp_tasks(tasks, limits), dt)
+        lim_A, _, lo, hi, C, c_lo, _ = limited_problem(
+            config, tasks, damping, t, limits, dt=dt, obst=obst
+        )
+    else:
+        tasks = tasks_at_period(tasks, dt)
+    levels = [[tk for tk in tasks if int(getattr(tk, "priority", 0)) == p] for p in given]
+    Wv = damping.matrix(config.jacobian, getattr(damping, "length", None)
+                        or config.robot.characteristic_length)  # fmt: skip
+    zero = type("NoDamping", (), {"matrix": lambda self, J, L: np.zeros((n, n))})()
+    x = None
+    S = np.zeros((n, n))
+    solved = 0
+    for li, lev in enumerate(levels):
+        A, b, _ = assemble(config, lev, zero, t)
+        H = A + Wv
+        kw = dict(solver="daqp", primal_tol=1e-12, dual_tol=1e-12)
+        eq = {}
+        if li > 0:
+            w, V = np.linalg.eigh(S)
+            rng = V[:, w > tol * max(np.abs(w).max(), 1e-300)]
+            if rng.shape[1] == n:
+                break
+            if rng.shape[1]:
+                eq = dict(A=rng.T, b=rng.T @ x)
+        if limits is None:
+            if eq:
+                K = np.block([[H, eq["A"].T], [eq["A"], np.zeros((eq["A"].shape[0],) * 2)]])
+                x = np.linalg.solve(K, np.concatenate([b, eq["b"]]))[:n]
+            else:
+                x = np.linalg.solve(H, b)
+        else:
+            G = -C if C.shape[0] else None
+            h = -c_lo if C.shape[0] else None
+            y = qpsolvers.solve_qp(H, -b, G, h, lb=lo, ub=hi, **eq, **kw)
+            if y is None:
+                if li == 0:
+                    raise DivergenceError("the first level's QP is infeasible")
+                break
+            x = y
+        S = S + A
+        solved += 1
+    return x, solved

@@ -57,7 +57,14 @@ P_RHO = 45  # slack weight, relative to the largest diagonal entry of A
 P_QPITER = 46  # QP iteration cap
 P_LOCORR = 47  # obstacle limit: 1 corrects each row by the last step's prediction error
 P_LSCORR = 48  # self-collision limit: the same
-P_SCALARS = 50
+# --- priorities (:mod:`redundancy.compiled.stages.hierarchy`): the level of each book task
+P_LEVP = 50  # position task of the path (main task)
+P_LEVO = 51  # orientation task of the path
+P_LEVJ = 52  # joint-limit task (soft)
+P_LEVOB = 53  # obstacle task (soft)
+P_LEVS = 54  # self-collision task (soft)
+P_NULLTOL = 55  # a direction is free for the lower levels below this fraction of the largest
+P_SCALARS = 58
 # blocks of n after the scalars
 B_WV, B_JLO, B_JHI, B_JBETA, B_JW, B_VMAX = 0, 1, 2, 3, 4, 5
 B_LQLO, B_LQHI, B_LQMARGIN, B_AMAX, B_JTYPE = 6, 7, 8, 9, 10
@@ -94,7 +101,13 @@ D_NLIM = 38  # QP: hard limits active at the solution
 D_NROWS = 39  # QP: collision-limit rows built this step
 D_QP = 40  # QP: 0 solved with every limit, 1 relaxed, 2 iteration cap (last iterate)
 D_QPIT = 41  # QP: iterations
-DIAG = 42
+D_NLEV = 42  # priority levels of the step
+D_LSOLVED = 43  # levels solved: the first one, plus each lower one that had freedom left
+D_RES = 44  # per level (MAXLEV): weighted rate residual |W^1/2 (J q_dot - x_r)| of its pose,
+#             frame, posture and joint rows (the soft collision and joint-limit rows are not
+#             counted: they have their own diagnostics)
+MAXLEV = 4
+DIAG = D_RES + MAXLEV
 # crit rows: kind, i, j, h, weight, pa(3), pb(3); joint rows: kind, joint, -1, depth, w, q_i
 C_JL, C_OBST, C_SELF = 0, 1, 2
 CRIT = 11
@@ -150,3 +163,45 @@ def ws_size(n, m, o, k):
 def out_size(n, m, o, k):
     """Length of the ``out`` array: q_dot, diagnostics, active tasks, limit rows."""
     return n + DIAG + CRIT * crit_capacity(n, m, o, k) + LIM * (n + row_capacity(m, o, k))
+
+
+# --- the task table: one row per task outside the book's main task (kinds below)
+K_POS, K_ORI, K_FRAME, K_JOINT, K_REL = 1, 2, 3, 4, 5
+T_KIND = 0
+T_LEV = 1  # priority level
+T_LINK = 2  # frame index k: the task's frame is F[k] @ offset
+T_LINKB = 3  # relative task: frame b's index
+T_GAIN = 4  # K (1/s)
+T_MODE = 5  # 0: a fixed target (T_TGT), 1: a path (segments T_SEG0 .. + T_NSEG of ``path``)
+T_SEG0 = 6
+T_NSEG = 7
+T_FORM = 8  # orientation error form
+T_W = 9  # six row weights (1/m^2, 1/rad^2)
+T_OFF = 15  # offset on the link, 4x4 row-major
+T_OFFB = 31  # relative task: offset on link b
+T_TGT = 47  # target pose (4x4; relative task: a's pose in b)
+T_EP = 63  # out: position error (3), m
+T_EO = 66  # out: orientation error (3), rad
+T_EPN = 69
+T_EON = 70
+T_XR = 71  # out: the six reference rates x_r (m/s, rad/s)
+T_J = 77  # out: the six Jacobian rows (6, n); then, for joint tasks, the reference (n) and
+#            the per-joint weights (n) at T_J + 6 n
+
+
+@nb.njit(cache=True)
+def task_width(n):
+    """Floats of one task-table row for n joints."""
+    return T_J + 8 * n
+
+
+@nb.njit(cache=True)
+def levels_size(n, r):
+    """Scratch floats of the priority levels for n joints and r collision rows: A, b of
+    every level, their accumulated range, eigenvectors, the null-space basis, the reduced
+    QP and its rows, the task table's frame Jacobians and 4x4s."""
+    lv = MAXLEV * (n * n + n)
+    eig = 4 * n * n + 2 * n  # S, its copy, V, N; w, Ax
+    red = n * n + 2 * n + (n + r) * n + 2 * (n + r) + (2 * n + r) + n  # H, g, z, C, lo/hi, lam, Cx
+    tab = 12 * n + 56 + n  # J rows, two 4x4, small vectors; W_v's diagonal
+    return lv + eig + red + tab + 8

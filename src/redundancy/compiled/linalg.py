@@ -179,3 +179,55 @@ def gram_into(J, rows, scale, S):
                 s += J[i, k] * J[j, k]
             S[i, j] = s * fi * fj
             S[j, i] = S[i, j]
+
+
+@nb.njit(cache=True)
+def sym_eig_into(S, w, V, sweeps=30):
+    """Eigenvalues ``w`` (n,) and orthonormal eigenvectors (the columns of ``V`` (n, n)) of
+    the symmetric ``S`` (n, n), by cyclic Jacobi rotations; ``S`` is overwritten (its
+    diagonal ends as ``w``). Unsorted. Accurate to a few ulps of |S| for the small matrices
+    of a control step (n <= a few dozen); stops when the off-diagonal part is below 1e-15
+    of the Frobenius norm, or after ``sweeps`` sweeps."""
+    n = S.shape[0]
+    for i in range(n):
+        for j in range(n):
+            V[i, j] = 1.0 if i == j else 0.0
+    fro = 0.0
+    for i in range(n):
+        for j in range(n):
+            fro += S[i, j] * S[i, j]
+    for _ in range(sweeps):
+        off = 0.0
+        for i in range(n):
+            for j in range(i + 1, n):
+                off += S[i, j] * S[i, j]
+        if off <= 1e-30 * fro or off == 0.0:
+            break
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = S[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (S[q, q] - S[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):  # S = S G (columns p, q)
+                    skp = S[k, p]
+                    skq = S[k, q]
+                    S[k, p] = c * skp - s * skq
+                    S[k, q] = s * skp + c * skq
+                for k in range(n):  # S = G^T S (rows p, q)
+                    spk = S[p, k]
+                    sqk = S[q, k]
+                    S[p, k] = c * spk - s * sqk
+                    S[q, k] = s * spk + c * sqk
+                for k in range(n):
+                    vkp = V[k, p]
+                    vkq = V[k, q]
+                    V[k, p] = c * vkp - s * vkq
+                    V[k, q] = s * vkp + c * vkq
+    for i in range(n):
+        w[i] = S[i, i]

@@ -27,19 +27,22 @@ from .qp import qp_workspace_size
 from .stages.bodies import bodies_into
 from .stages.common import capsule_bound  # noqa: F401  (re-exported for the tests)
 from .stages.damping import damping_into
+from .stages.hierarchy import lower_levels, task_part
 from .stages.joint_limits import joint_limit_rows
 from .stages.limits import collision_rows, joint_box, predict_distances
 from .stages.obstacles import obstacle_distances, obstacle_rows
 from .stages.pose import pose_rows
 from .stages.self_collision import self_distances, self_rows
 from .stages.solve import solve_limited, solve_wdls
+from .stages.table import table_residual, table_rows
 from .views import view2, view3
 
 # idx layout: sizes, then offsets into buf, then the self pairs, then the QP's int scratch
 I_N, I_M, I_O, I_K, I_S = 0, 1, 2, 3, 4
 I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_PAIRS = 5, 6, 7, 8, 9, 10, 11, 12, 13
 I_QPF, I_QPI = 14, 15
-I_LEN = 16
+I_TAB, I_NT, I_NLEV, I_HWS, I_SALL = 16, 17, 18, 19, 20  # task table, levels, all segments
+I_LEN = 21
 
 
 @nb.njit(cache=True)
@@ -71,6 +74,11 @@ def step(buf, idx, q, t):
     axes = view2(buf[idx[I_AXES] : idx[I_AXES] + 3 * n], n, 3)
     bodies = view2(buf[idx[I_BODIES] : idx[I_BODIES] + 9 * m], m, 9)
     path = view2(buf[idx[I_PATH] : idx[I_PATH] + SEG * nseg], nseg, SEG)
+    pathflat = buf[idx[I_PATH] : idx[I_PATH] + SEG * idx[I_SALL]]
+    nt = idx[I_NT]
+    nlev = idx[I_NLEV]
+    tw = L.task_width(n)
+    tab = view2(buf[idx[I_TAB] : idx[I_TAB] + tw * nt], nt, tw)
     obst = view2(buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no], no, L.OBST)
     prm = buf[idx[I_PRM] : idx[I_PRM] + L.P_SCALARS + L.N_BLOCKS * n]
     ws = buf[idx[I_WS] : idx[I_WS] + L.ws_size(n, m, no, npair)]
@@ -122,6 +130,7 @@ def step(buf, idx, q, t):
     o_ += L.DREC * m * no
     sdist = view2(ws[o_ : o_ + L.DREC * npair], npair, L.DREC)
     o_ += L.DREC * npair
+    oA = 16 * (n + 1) + 16 + 6 * n + 3 * n + 3 * n  # A, then b, in the scratch
     lo = ws[o_ : o_ + n]
     hi = ws[o_ + n : o_ + 2 * n]
     o_ += 2 * n
@@ -146,6 +155,22 @@ def step(buf, idx, q, t):
     lim = view2(out[o2 : o2 + L.LIM * (n + rcap)], n + rcap, L.LIM)
     blk = prm[L.P_SCALARS :]
     jtype = blk[L.B_JTYPE * n : (L.B_JTYPE + 1) * n]
+    # the levels' A and b: one level uses the scratch's own (the book's step, unchanged)
+    hws = buf[idx[I_HWS] : idx[I_HWS] + L.levels_size(n, rcap)]
+    lvA = L.MAXLEV * n * n
+    lvb = L.MAXLEV * n
+    if nlev > 1:
+        As = view3(hws[:lvA], L.MAXLEV, n, n)
+        bs = view2(hws[lvA : lvA + lvb], L.MAXLEV, n)
+    else:
+        As = view3(ws[oA : oA + n * n], 1, n, n)
+        bs = view2(ws[oA + n * n : oA + n * n + n], 1, n)
+    o3 = lvA + lvb + 12 * n + 56
+    tsc = hws[lvA + lvb : o3]  # the task table's scratch
+    wvd = hws[o3 : o3 + n]  # W_v's diagonal
+    hsc = hws[o3 + n :]  # the lower levels' scratch
+    A = As[0]
+    b = bs[0]
 
     for i in range(n):
         if not np.isfinite(q[i]):
@@ -154,10 +179,21 @@ def step(buf, idx, q, t):
         return _fail(qd, diag, 5)
     # --- kinematics, main task, damping
     kinematics_into(P, axes, jtype, q, F, M, Z, O, J)
-    pose_rows(F, J, path, t, prm, A, b, diag, vd, wd, xr, eo)
-    damping_into(J, prm, blk, A, S, ev, etmp, diag)
+    if nlev > 1:
+        for lv in range(L.MAXLEV):
+            for i in range(n):
+                bs[lv, i] = 0.0
+                for j in range(n):
+                    As[lv, i, j] = 0.0
+    lp = int(prm[L.P_LEVP]) if nlev > 1 else 0
+    lo_ = int(prm[L.P_LEVO]) if nlev > 1 else 0
+    pose_rows(F, J, path, t, prm, As[lp], bs[lp], As[lo_], bs[lo_], diag, vd, wd, xr, eo)
+    damping_into(J, prm, blk, A, S, ev, etmp, diag, wvd)
+    if nt > 0:  # every other pose, frame, posture and joint task, from the table
+        table_rows(F, Z, O, jtype, q, tab, pathflat, t, As, bs, tsc)
     # --- additional tasks (soft) and the distances the limits share
-    nact, njl = joint_limit_rows(q, prm, blk, A, b, crit, 0)
+    lj = int(prm[L.P_LEVJ]) if nlev > 1 else 0
+    nact, njl = joint_limit_rows(q, prm, blk, As[lj], bs[lj], crit, 0)
     obst_on = prm[L.P_OON] > 0.0 or prm[L.P_LOON] > 0.0
     self_on = prm[L.P_SON] > 0.0 or prm[L.P_COND] > 0.0 or prm[L.P_LSON] > 0.0
     if obst_on or self_on:
@@ -167,15 +203,19 @@ def step(buf, idx, q, t):
     if obst_on:
         dobs = obstacle_distances(W, obst, prm, dres, odist)
         if prm[L.P_OON] > 0.0:
+            lb = int(prm[L.P_LEVOB]) if nlev > 1 else 0
             nact, nob = obstacle_rows(
-                Z, O, jtype, W, bodies, obst, prm, A, b, r, dres, crit, nact, odist
+                Z, O, jtype, W, bodies, obst, prm, As[lb], bs[lb], r, dres, crit, nact, odist
             )
     dself = np.inf
     nse = 0
     if self_on:
         dself = self_distances(W, pairs, prm, lbs, dres, sdist)
         if prm[L.P_SON] > 0.0:
-            nact, nse = self_rows(Z, O, jtype, bodies, pairs, prm, sdist, A, b, r, crit, nact)
+            ls = int(prm[L.P_LEVS]) if nlev > 1 else 0
+            nact, nse = self_rows(
+                Z, O, jtype, bodies, pairs, prm, sdist, As[ls], bs[ls], r, crit, nact
+            )
     diag[L.D_DOBS] = dobs
     diag[L.D_DSELF] = dself
     diag[L.D_NACT] = nact
@@ -185,7 +225,10 @@ def step(buf, idx, q, t):
     diag[L.D_PEN] = 1.0 if dobs < 0.0 or dself < 0.0 else 0.0
     for c in range(nact, cmax):
         crit[c, 0] = -1.0
-    # --- solve (eq. 3.3.7), or the QP with the hard limits
+    if nlev > 1:  # level 0's tasks without damping, before the solve factors A
+        task_part(A, wvd, view2(hsc[: n * n], n, n))
+    solved = 1
+    # --- solve (eq. 3.3.7), or the QP with the hard limits; then the lower levels
     if prm[L.P_SOLVER] > 0.0:
         for i in range(n):  # the last command is the acceleration limit's reference
             if not np.isfinite(qd[i]):
@@ -197,15 +240,25 @@ def step(buf, idx, q, t):
         status = solve_limited(
             A, b, lo, hi, C, rlo, rhi, nr, x, g, lam, qws, lim, prm, diag, fws, iws
         )
+        if status == 0 and nlev > 1:
+            solved = lower_levels(
+                As, bs, nlev, wvd, x, True, lo, hi, C, rlo, nr, lim, prm, fws, iws, hsc
+            )
         if status == 0:
             predict_distances(C, x, nr, lim, n, prm, state, t)
         else:
             state[0] = 0.0
     else:
         status = solve_wdls(A, b, x, prm, blk, diag)
+        if status == 0 and nlev > 1:
+            solved = lower_levels(
+                As, bs, nlev, wvd, x, False, lo, hi, C, rlo, 0, lim, prm, fws, iws, hsc
+            )
         diag[L.D_RELAX] = 0.0
         diag[L.D_NLIM] = 0.0
         diag[L.D_NROWS] = 0.0
+    diag[L.D_NLEV] = nlev
+    diag[L.D_LSOLVED] = solved
     if status != 0:
         return _fail(qd, diag, status)
     qn = 0.0
@@ -215,8 +268,31 @@ def step(buf, idx, q, t):
     if not np.isfinite(qn):
         return _fail(qd, diag, 2)
     diag[L.D_QDN] = np.sqrt(qn)
+    _residuals(J, xr, prm, nlev, tab, q, x, diag)
     diag[L.D_STATUS] = 0
     return 0
+
+
+@nb.njit(cache=True)
+def _residuals(J, xr, prm, nlev, tab, q, x, diag):
+    """diag[D_RES + l]: each level's weighted rate residual of its pose and table rows."""
+    res = diag[L.D_RES : L.D_RES + L.MAXLEV]
+    for lv in range(L.MAXLEV):
+        res[lv] = 0.0
+    n = x.shape[0]
+    for k in range(6):
+        on = prm[L.P_POSON] > 0.0 if k < 3 else prm[L.P_ORION] > 0.0
+        w = prm[L.P_WP + k]
+        if not on or w == 0.0:
+            continue
+        lv = 0 if nlev <= 1 else int(prm[L.P_LEVP] if k < 3 else prm[L.P_LEVO])
+        d = -xr[k]
+        for j in range(n):
+            d += J[k, j] * x[j]
+        res[lv] += w * d * d
+    table_residual(tab, q, x, res)
+    for lv in range(L.MAXLEV):
+        res[lv] = np.sqrt(res[lv])
 
 
 @nb.njit(cache=True)

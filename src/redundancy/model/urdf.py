@@ -702,6 +702,7 @@ def load_urdf_robot(
         joint_names=tuple(j.name for j in ch.joints),
         description=f"URDF {fname}: {base_link} -> {tip_link}",
         body_links=body_links,
+        named_frames={nm: (k, np.linalg.inv(ch.P[k]) @ T) for nm, (k, T) in ch.groups.items()},
         joint_types=tuple("prismatic" if j.type == "prismatic" else "revolute" for j in ch.joints),
     )
     pairs, report = pr.sampled_pairs(

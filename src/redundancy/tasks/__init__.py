@@ -7,14 +7,21 @@ it is given; :class:`redundancy.Controller` compiles the same tasks into one cal
 """
 
 from .base import Configuration, Task, TaskTerms
+from .frame import FrameTask
 from .joint_limits import JointLimitTask
 from .obstacles import ObstacleTask
 from .orientation import OrientationTask
 from .position import PositionTask
+from .posture import JointTask, PostureTask
+from .relative import RelativeFrameTask
 from .self_collision import SelfCollisionTask
 
 __all__ = [
     "Configuration",
+    "FrameTask",
+    "JointTask",
+    "PostureTask",
+    "RelativeFrameTask",
     "JointLimitTask",
     "ObstacleTask",
     "OrientationTask",

@@ -18,6 +18,7 @@ import numpy as np
 from .._validate import as_array, as_scalar, describe, holds_bool
 from ..exceptions import InputError
 from .base import Configuration, TaskTerms, weight_vector
+from .frame import as_priority
 from .schedule import smoothstep
 
 
@@ -54,9 +55,11 @@ class JointLimitTask:
     buffer: object = np.radians(10.0)
     weight: object = None
     gain: float = 1.0
+    priority: int = 0
     weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
+        self.priority = as_priority(self.priority, f"{type(self).__name__}.priority")
         self.lower = _limits(self.lower, "joint-limit lower")
         self.upper = _limits(self.upper, "joint-limit upper")
         n = self.lower.size

@@ -25,6 +25,7 @@ from ..exceptions import InputError
 from ..geometry import Capsule, Cylinder, Obstacle, Sphere, from_packed
 from ..motion import Static
 from .base import Configuration, TaskTerms, row_distance
+from .frame import as_priority
 from .schedule import SCHEDULES, smoothstep
 
 
@@ -106,9 +107,11 @@ class ObstacleTask:
     weight: float | None = None
     gain: float = 1.0
     schedule: str = "fixed"
+    priority: int = 0
     weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
+        self.priority = as_priority(self.priority, f"{type(self).__name__}.priority")
         if isinstance(self.obstacles, MovingObstacle):
             self.obstacles = [self.obstacles]
         if isinstance(self.obstacles, str) or not hasattr(self.obstacles, "__iter__"):

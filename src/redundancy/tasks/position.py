@@ -1,6 +1,6 @@
-"""Position sub-task of the main task (eqs. 3.3.3, 3.3.4, 3.3.10).
+"""Position task of a frame (eqs. 3.3.3, 3.3.4, 3.3.10; any frame: :mod:`.frame`).
 
-    J_P column i = z_i x (p_8 - p_i)
+    J_P column i = z_i x (p - p_i)   (joints before the task's link)
     e_P = P_d - P
     P_r_dot = P_d_dot + K_pP e_P
 
@@ -14,26 +14,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import as_scalar
-from ..exceptions import InputError
 from ..path import Path
 from .base import Configuration, TaskTerms, weight_vector
+from .frame import DEFAULT_GAIN, FrameTarget, gain_at_period
 
-DEFAULT_GAIN = 100.0  # 1/s: K of a position or orientation task given no gain
-
-
-def gain_at_period(task, dt: float) -> float:
-    """K (1/s) a position or orientation task runs with at control period ``dt`` (s): its
-    gain if given, else min(DEFAULT_GAIN, 1/dt) (dead-beat, never unstable)."""
-    return task.gain if task.gain_given else min(task.gain, 1.0 / dt)
+__all__ = ["DEFAULT_GAIN", "PositionTask", "gain_at_period"]
 
 
 @dataclass(eq=False)
-class PositionTask:
-    """Track the end-effector position along ``path``.
+class PositionTask(FrameTarget):
+    """Track the position of a point: by default the end effector along ``path``.
 
     Args:
-        path: desired poses (only positions are used here).
+        path: desired poses (only positions are used here), or None with ``target``.
         weight: W_P diagonal, scalar or (3,), >= 0, 1/m^2. Default 1e7: the book's
             W_P = 10 per mm^2, against W_v ~ 1 (docs/design.md, "Choosing weights").
         gain: K_pP (1/s), >= 0. Not given: ``DEFAULT_GAIN`` (100), lowered to 1/dt in a
@@ -41,30 +34,36 @@ class PositionTask:
             K dt = 1, dead-beat (the error of one step is corrected in the next, as pink's
             and mink's task gain 1; explicit Euler needs K dt < 2). ``gain_given`` says
             which (docs/design.md, "Choosing weights").
+        target: a fixed point (3,) or 4x4 pose (m) instead of a path; ``set_target``.
+        link: the link (index into ``robot.frames(q)`` or a name); None: the end effector.
+        offset: a point (3,) (m) or 4x4 pose fixed to the link.
+        priority: level of the hierarchy (0 first; weights act within a level).
     """
 
-    path: Path
+    path: Path | None = None
     weight: object = 1e7
     gain: float | None = None
+    target: object = None
+    link: int | str | None = None
+    offset: object = None
+    priority: int = 0
     gain_given: bool = field(init=False, repr=False, default=True)
+    _takes_point = True
 
     def __post_init__(self) -> None:
-        if not isinstance(self.path, Path):
-            raise InputError(
-                f"PositionTask.path: must be a redundancy.Path, got {type(self.path).__name__}"
-            )
+        if self.path is None and self.target is None:
+            from ..exceptions import InputError
+
+            raise InputError("PositionTask.path: must be a redundancy.Path (or give a target)")
         self.weight = weight_vector(self.weight, "position weight", 3)
-        self.gain_given = self.gain is not None
-        if self.gain is None:
-            self.gain = DEFAULT_GAIN
-        self.gain = as_scalar(self.gain, "position gain", minimum=0.0)
+        self._init_frame("PositionTask")
 
     def error(self, config: Configuration, t: float) -> np.ndarray:
         """e_P = P_d - P (m)."""
-        return self.path(t)[0] - config.frames[-1, :3, 3]
+        return self.desired(t)[0] - self.frame(config)[:3, 3]
 
     def terms(self, config: Configuration, t: float) -> TaskTerms:
         """J_P (3, n), P_r_dot (m/s), W_P."""
-        pd, _, vd, _ = self.path(t)
-        e = pd - config.frames[-1, :3, 3]
-        return TaskTerms(config.jacobian[:3], vd + self.gain * e, self.weight)
+        pd, _, vd, _ = self.desired(t)
+        e = pd - self.frame(config)[:3, 3]
+        return TaskTerms(self.frame_jacobian(config)[:3], vd + self.gain * e, self.weight)

@@ -18,6 +18,7 @@ import numpy as np
 from .._validate import as_scalar, describe
 from ..exceptions import InputError
 from .base import Configuration, TaskTerms, row_distance
+from .frame import as_priority
 from .schedule import SCHEDULES, smoothstep
 
 DEFAULT_WEIGHT = 1e4  # W_s (1/m^2) of a SelfCollisionTask given no weight (see the class)
@@ -40,9 +41,11 @@ class SelfCollisionTask:
     weight: float | None = None
     gain: float = 1.0
     schedule: str = "smooth"
+    priority: int = 0
     weight_given: bool = field(init=False, repr=False, default=True)
 
     def __post_init__(self) -> None:
+        self.priority = as_priority(self.priority, f"{type(self).__name__}.priority")
         self.margin = as_scalar(self.margin, "self-collision margin", positive=True)
         self.weight_given = self.weight is not None
         if self.weight is None:

@@ -15,8 +15,9 @@ from ..linalg import gerschgorin_lower, gram_into, sym_eigvals
 
 
 @nb.njit(cache=True, inline="always")
-def damping_into(J, prm, blk, A, S, ev, etmp, diag):
-    """A += W_v; diagnostics sigma_min, W_v's largest entry and (when asked) cond."""
+def damping_into(J, prm, blk, A, S, ev, etmp, diag, wvd):
+    """A += W_v (its diagonal also into ``wvd``); diagnostics sigma_min, W_v's largest
+    entry and (when asked) cond."""
     n = J.shape[1]
     dmode = int(prm[L.P_DMODE])
     diag[L.D_SMIN] = np.nan
@@ -38,6 +39,7 @@ def damping_into(J, prm, blk, A, S, ev, etmp, diag):
     for i in range(n):
         wv = wv_scalar if dmode != 0 else blk[L.B_WV * n + i]
         A[i, i] += wv
+        wvd[i] = wv
         if wv > wvmax:
             wvmax = wv
     diag[L.D_WV] = wvmax

@@ -16,9 +16,10 @@ from ..views import view2
 
 
 @nb.njit(cache=True)
-def pose_rows(F, J, path, t, prm, A, b, diag, vd, wd, xr, eo):
+def pose_rows(F, J, path, t, prm, A, b, A2, b2, diag, vd, wd, xr, eo):
     """Reset A (n, n) and b (n,) to the main task's J^T W J and J^T W x_r at time t (s);
-    write the desired pose and the errors (m, rad) into ``diag``."""
+    write the desired pose and the errors (m, rad) into ``diag``. The orientation rows go
+    to ``A2``, ``b2`` (the same arrays as A, b when both tasks share a priority level)."""
     n = J.shape[1]
     pd = diag[L.D_PD : L.D_PD + 3]
     Rd = view2(diag[L.D_RD : L.D_RD + 9], 3, 3)
@@ -41,19 +42,24 @@ def pose_rows(F, J, path, t, prm, A, b, diag, vd, wd, xr, eo):
     diag[L.D_EON] = np.sqrt(eon)
     for i in range(n):
         b[i] = 0.0
+        b2[i] = 0.0
         for j in range(n):
             A[i, j] = 0.0
+            A2[i, j] = 0.0
     row0 = 0 if prm[L.P_POSON] > 0.0 else 3
     row1 = 6 if prm[L.P_ORION] > 0.0 else 3
     for k in range(row0, row1):
         w = prm[L.P_WP + k]  # P_WO follows P_WP: indices 0..5
         if w == 0.0:
             continue
+        Ak = A if k < 3 else A2
+        bk = b if k < 3 else b2
         for i in range(n):
             wi = w * J[k, i]
-            b[i] += wi * xr[k]
+            bk[i] += wi * xr[k]
             for j in range(i, n):
-                A[i, j] += wi * J[k, j]
+                Ak[i, j] += wi * J[k, j]
     for i in range(n):
         for j in range(i):
             A[i, j] = A[j, i]
+            A2[i, j] = A2[j, i]
