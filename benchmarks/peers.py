@@ -101,6 +101,29 @@ class OursQPHard(OursQP):
         self.ctrl.step(scene.robot.home.copy(), 0.0)
 
 
+class OursStack(OursQP):
+    """The task stack on three priority levels (the task-stack issue's speed row): level 0
+    the path's pose and the dampers, level 1 two more frame tasks (links 3 and 5 held at
+    their start poses), level 2 a posture task toward home."""
+
+    name = "redundancy-qp/stack"
+
+    def __init__(self, scene: S.Scene):
+        self.scene = scene
+        hard = S.ours_qp_hard_controller(scene)
+        r = scene.robot
+        F = r.frames(r.home)
+        extra = [
+            rd.FrameTask(target=F[3], link=3, position_weight=1e4, priority=1),
+            rd.FrameTask(target=F[5], link=5, position_weight=1e4, priority=1),
+            rd.PostureTask(priority=2),
+        ]
+        self.ctrl = rd.Controller(r, hard.tasks + extra, hard.damping, diagnostics=False,
+                                  solver="qp", limits=hard.limits)  # fmt: skip
+        self.ctrl.update_obstacles(0.0)
+        self.ctrl.step(r.home.copy(), 0.0)
+
+
 class OursMove(Ours):
     """Ours, obstacles fed as a sensor would: ``move_obstacle(k, position, velocity)``."""
 
@@ -244,6 +267,7 @@ RUNNERS = [
     RunnerSpec("redundancy/move", (), lambda scene, steps, args: OursMove(scene)),
     RunnerSpec("redundancy-qp", (), lambda scene, steps, args: OursQP(scene)),
     RunnerSpec("redundancy-qp/hard", (), lambda scene, steps, args: OursQPHard(scene)),
+    RunnerSpec("redundancy-qp/stack", (), lambda scene, steps, args: OursStack(scene)),
     RunnerSpec("pink", ("pink", "qpsolvers", "daqp"),
                lambda scene, steps, args: Pink(scene, steps), "pink"),
     RunnerSpec("pink-8", ("pink", "qpsolvers", "daqp"),

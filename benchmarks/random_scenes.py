@@ -302,10 +302,11 @@ def our_obstacles(scene: G.Scene) -> list:
 
 
 def ours_controller(
-    scene: G.Scene, solver: str, orientation_weight: float | None = None
+    scene: G.Scene, solver: str, orientation_weight: float | None = None, posture: bool = False
 ) -> rd.Controller:
     """Our controller on ``scene`` with the library's defaults: no weight, gain, damping or
-    limit given (only ``orientation_weight`` when asked for)."""
+    limit given (only ``orientation_weight`` when asked for; with ``posture``, a
+    PostureTask toward the start configuration on a second priority level)."""
     path = scene.path()
     ori = (
         rd.OrientationTask(path)
@@ -318,12 +319,15 @@ def ours_controller(
         rd.ObstacleTask(our_obstacles(scene)),
         rd.SelfCollisionTask(),
     ]
+    if posture:
+        tasks.append(rd.PostureTask(reference=np.asarray(scene.q0, float), priority=1))
     return rd.Controller(scene.robot, tasks, solver=solver)
 
 
 class Ours:
-    def __init__(self, scene: G.Scene, solver: str, orientation_weight: float | None):
-        self.ctrl = ours_controller(scene, solver, orientation_weight)
+    def __init__(self, scene: G.Scene, solver: str, orientation_weight: float | None,
+                 posture: bool = False):  # fmt: skip
+        self.ctrl = ours_controller(scene, solver, orientation_weight, posture)
 
     def step(self, q: np.ndarray, k: int) -> np.ndarray:
         t = k * G.DT
@@ -455,6 +459,7 @@ class Pink:
 RUNNERS = {  # name: (modules needed, factory (scene, steps, args) -> runner with step(q, k))
     "ours-qp": ((), lambda sc, steps, a: Ours(sc, "qp", a.ours_orientation_weight)),
     "ours-wdls": ((), lambda sc, steps, a: Ours(sc, "wdls", a.ours_orientation_weight)),
+    "ours-qp-posture": ((), lambda sc, steps, a: Ours(sc, "qp", a.ours_orientation_weight, True)),
     "mink": (("mink", "mujoco", "daqp"), lambda sc, steps, a: Mink(sc, steps)),
     "pink": (("pink", "qpsolvers", "daqp"), lambda sc, steps, a: Pink(sc, steps)),
 }

@@ -137,14 +137,16 @@ def test_bad_inputs_to_controller():
         rd.Controller(robot, []).step(np.full(7, np.nan))
     T = robot.fk(robot.home)
     p = rd.Path.hold(T[:3, 3], T[:3, :3])
-    with pytest.raises(rd.InputError, match="at most one PositionTask"):
-        rd.Controller(robot, [rd.PositionTask(p), rd.PositionTask(p)])
+    two = rd.Controller(robot, [rd.PositionTask(p), rd.PositionTask(p, link=4)])  # a stack
+    assert len(two._table_tasks) == 1  # the second runs from the task table
+    jl = rd.JointLimitTask(robot.lower, robot.upper)
+    with pytest.raises(rd.InputError, match="at most one JointLimitTask"):
+        rd.Controller(robot, [jl, jl])
     with pytest.raises(rd.InputError, match="position weight: must be >= 0"):
         rd.PositionTask(p, -1.0)
-    with pytest.raises(rd.InputError, match="share one Path"):
-        rd.Controller(
-            robot, [rd.PositionTask(p), rd.OrientationTask(rd.Path.hold(T[:3, 3], T[:3, :3]))]
-        )
+    # an orientation on a path of its own is no longer refused: it runs from the task table
+    other = rd.OrientationTask(rd.Path.hold(T[:3, 3], T[:3, :3]))
+    assert rd.Controller(robot, [rd.PositionTask(p), other])._table_tasks == [other]
 
 
 def test_set_obstacle_from_a_sensor_moves_it():

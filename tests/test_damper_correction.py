@@ -36,7 +36,9 @@ def _controller(correct: bool, centre, velocity, radius, dt=0.01) -> rd.Controll
     ]
     tasks = [
         rd.PositionTask(PATH),
-        rd.OrientationTask(PATH),
+        # W_O = 1e3, the default under which the correction was measured (before 2026-12-21):
+        # the hand then turns while it slides past the ball, the case the correction is for
+        rd.OrientationTask(PATH, weight=1e3),
         rd.JointLimitTask(ROBOT.lower, ROBOT.upper, buffer=0.15),
         rd.ObstacleTask([ball]),
         rd.SelfCollisionTask(margin=0.04),

@@ -315,7 +315,10 @@ def test_readme_example_avoids_the_ball():
     """The README's Python example (the library's defaults) with solver='qp': the clearance
     over the whole run stays at the 10 mm floor (within 0.05 mm; 10.000 mm measured with the
     dampers' prediction correction), every joint within its speed limit (WDLS, same code,
-    goes about 70 mm into the ball, too fast)."""
+    goes about 70 mm into the ball, too fast). With the orientation default W_O = 1e7 the
+    hand gives way in position, not in orientation, and reaches its pose once the ball has
+    passed (the task-stack issue: final error <= 1 mm and <= 0.01 rad), measured from the
+    arm's own forward kinematics against the path."""
     robot = rd.robots.panda()
     T0 = robot.fk(robot.home)
     path = rd.Path.linear(T0[:3, 3], T0[:3, :3], T0[:3, 3] + [0.1, 0.2, -0.1], T0[:3, :3], 2.0)
@@ -337,16 +340,25 @@ def test_readme_example_avoids_the_ball():
             solver=solver,
         )
         q = robot.home.copy()
-        d, speed = np.inf, 0.0
+        d, speed, eo_peak = np.inf, 0.0, 0.0
         for k in range(200):
             ctrl.update_obstacles(0.01 * k)
             qd = ctrl.step(q, 0.01 * k)
             q += 0.01 * qd
             d = min(d, ctrl.value("dmin_obstacle"))
             speed = max(speed, float(np.max(np.abs(qd) / robot.velocity)))
-        res[solver] = d, speed
+            _, Rd, _, _ = path(0.01 * (k + 1))
+            R = robot.fk(q)[:3, :3]
+            eo_peak = max(eo_peak, float(np.arccos(np.clip((np.trace(Rd @ R.T) - 1) / 2, -1, 1))))
+        pd, Rd, _, _ = path(2.0)
+        T = robot.fk(q)
+        ep = float(np.linalg.norm(pd - T[:3, 3]))
+        eo = float(np.arccos(np.clip((np.trace(Rd @ T[:3, :3].T) - 1) / 2, -1, 1)))
+        res[solver] = d, speed, ep, eo, eo_peak
     assert res["wdls"][0] < -0.05 and res["wdls"][1] > 1.5  # into the ball, too fast
     assert res["qp"][0] > 0.01 - 5e-5 and res["qp"][1] <= 1.0 + 1e-9
+    assert res["qp"][2] <= 1e-3 and res["qp"][3] <= 0.01  # reached after the ball passed
+    assert res["qp"][4] <= 0.01  # the orientation was not given away meanwhile
 
 
 def test_relaxation_is_reported_and_recovers():

@@ -271,8 +271,6 @@ def test_one_priority_is_the_books_single_level(panda):
         rd.Controller(robot, gap, rd.FixedDamping(W), speed_limits=True)
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: rd.solve_levels stops at a feasible level "
-                   "when daqp finds its equality-constrained QP degenerate")  # fmt: skip
 def test_reference_solves_a_level_with_bounds_dependent_on_the_levels_above(panda):
     robot = panda
     q = np.array([0.48785284, -1.03982875, 0.0988832, -2.42032535, -0.2685977, 1.1361737,

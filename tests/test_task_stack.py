@@ -339,14 +339,7 @@ def test_compiled_stack_equals_reference_wdls(request, name):
         assert _rel(qd, ref) < 1e-9, (trial, qd, ref)
         c = _config(robot, q)
         for tk in tasks:  # every task's error, as the step saw it
-            e = ctrl.task_error(tk)
-            if isinstance(tk, rd.JointTask):
-                e = e[[robot.joint_names.index(j) if isinstance(j, str) else j
-                       for j in tk.joints]]  # fmt: skip
-            elif isinstance(tk, rd.PositionTask):
-                e = e[:3]
-            elif isinstance(tk, rd.OrientationTask):
-                e = e[3:]
+            e = ctrl.task_error(tk)  # the shape of task.error's
             np.testing.assert_allclose(e, tk.error(c, 0.0), rtol=0, atol=1e-12)
 
 
@@ -356,7 +349,7 @@ def test_compiled_stack_equals_reference_qp(request, name):
     rng = np.random.default_rng(11)
     limits = [rd.JointVelocityLimit()]
     active = 0
-    for trial, scale in enumerate((3e-4, 1e-3, 3e-3, 1e-2, 2e-2, 4e-2)):
+    for trial, scale in enumerate((3e-4, 1e-3, 1e-2, 4e-2, 0.15, 0.4)):
         q = _random_q(robot, rng, spread=0.6)
         tasks = _stack(robot, q, rng, scale=scale)
         ctrl = rd.Controller(robot, tasks, rd.FixedDamping(W), solver="qp", limits=limits)
@@ -516,8 +509,6 @@ def test_bad_set_target_is_an_input_error(panda):
                                atol=1e-12)  # fmt: skip
 
 
-@pytest.mark.xfail(strict=True, reason="src bug: a FrameTask with neither path nor target "
-                   "gives AttributeError ('_R') in Controller, not InputError")  # fmt: skip
 def test_frame_task_without_path_or_target_is_an_input_error(panda):
     with pytest.raises(rd.InputError) as e:
         rd.Controller(panda, [rd.FrameTask(link=4)])

@@ -16,6 +16,7 @@ from .damping import FixedDamping, VariableDamping
 from .exceptions import (
     DivergenceError,
     InputError,
+    LimitWarning,
     ModelError,
     RedundancyError,
     ScenarioError,
@@ -63,6 +64,7 @@ __all__ = [
     "JointTask",
     "JointVelocityLimit",
     "LimitRow",
+    "LimitWarning",
     "Linear",
     "ModelError",
     "MovingObstacle",

@@ -299,6 +299,7 @@ class Controller:
         self._tab0, self._segs = self._task_table()
         self._pack(self.path.segments, obst)
         self._bind()
+        self._qlast = robot.home
         # the compiled step, or None while a first run's kernels run interpreted (warmup)
         self._kern = _step_kernel if _warmup.kernel("step", "step")[1] else None
         if _warmup.announce():  # a cold cache: compile now, visibly, not in the first step
@@ -477,7 +478,7 @@ class Controller:
             if compiled:
                 self._kern = kern
         status = kern(self._buf, self._idx, q, t)
-        self._qlast = q
+        self._qlast = q  # the joint tasks' errors (task_error)
         if status == 4:
             as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
@@ -708,24 +709,28 @@ class Controller:
         return int(self.diag[L.D_LSOLVED])
 
     def task_error(self, task) -> np.ndarray:
-        """The last step's error of ``task``: [e_P (m); e_O (rad)] (6,) of a frame task
-        (position, orientation or frame; world axes), q_ref - q of a joint task."""
-        if task is not None and task in self._pose_tasks:
-            return np.concatenate([self.position_error, self.orientation_error])
+        """The last step's error of ``task`` (world axes), as ``task.error`` gives it: e_P (m)
+        of a position task, e_O (rad) of an orientation task, [e_P; e_O] (6,) of a frame or
+        relative task, q_ref - q (rad) of a posture task and of a joint task's joints."""
+        pos, ori = self._pose_tasks
+        if task is not None and task is pos:
+            return self.position_error.copy()
+        if task is not None and task is ori:
+            return self.orientation_error.copy()
         for k, t in enumerate(self._table_tasks):
             if t is task:
                 row = self.tab[k]
                 if isinstance(t, PostureTask | JointTask):
                     n = self.robot.n
                     q0 = L.T_J + 6 * n
-                    return row[q0 : q0 + n] - self._last_q()
+                    e = row[q0 : q0 + n] - self._qlast
+                    return e[row[q0 + n : q0 + 2 * n] > 0] if isinstance(t, JointTask) else e
+                if isinstance(t, PositionTask):
+                    return row[L.T_EP : L.T_EP + 3].copy()
+                if isinstance(t, OrientationTask):
+                    return row[L.T_EO : L.T_EO + 3].copy()
                 return row[L.T_EP : L.T_EP + 6].copy()
         raise InputError("task_error: the task is not one of this controller's tasks")
-
-    def _last_q(self) -> np.ndarray:
-        """q of the last step, from the step's own frames: solved back from the joint
-        tasks' stored reference rates (x_r = K (q_ref - q)) is fragile, so keep q."""
-        return self._qlast
 
     def active(self) -> list[Constraint]:
         """The additional tasks active in the last step."""

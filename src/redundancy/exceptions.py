@@ -30,3 +30,8 @@ class UnreachableError(RedundancyError):
 
 class DivergenceError(RedundancyError):
     """A simulation produced non-finite joint rates or left the workspace."""
+
+
+class LimitWarning(UserWarning):
+    """A run in which a hard limit was relaxed or the arm penetrated an obstacle or itself
+    (:func:`redundancy.simulate` warns once per run, with the numbers)."""

@@ -34,6 +34,7 @@ from .tasks import (
     SelfCollisionTask,
 )
 from .tasks.obstacles import MovingObstacle
+from .tasks.posture import PostureTask
 
 UNITS = {"m": 1.0, "mm": 1e-3}
 W_UNIT = " (a weight per mm^2 is multiplied by 1e6)"
@@ -243,6 +244,19 @@ def _obstacle_label(k: int, ob: MovingObstacle) -> str:
     return f"obstacles[{k}]" + (f" ({cut(ob.name, 40)!r})" if ob.name else "")
 
 
+def _priority(t) -> int:
+    """A task's ``priority`` level (0 first, the default), a whole number in 0..3."""
+    from .tasks.frame import MAX_LEVELS
+
+    v = t.raw("priority", 0)
+    if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < MAX_LEVELS:
+        raise ScenarioError(
+            f"{t.path('priority')}: must be a whole number in 0..{MAX_LEVELS - 1}, "
+            f"got {describe(v)}"
+        )
+    return v
+
+
 def _pose_gain(t: Table, dt: float) -> float | None:
     """A position/orientation ``gain`` (1/s), checked; None (the task's default, min(100,
     1/dt)) when the file gives none."""
@@ -348,6 +362,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     path,
                     t.array("weight", None, minimum=0.0, scale=w_len, unit=W_UNIT),
                     _pose_gain(t, dt),
+                    priority=_priority(t),
                 )
             )
             t.done()
@@ -360,6 +375,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     t.array("weight", None, minimum=0.0),
                     _pose_gain(t, dt),
                     t.string("form", ("sin", "angle"), "sin"),
+                    priority=_priority(t),
                 )
             )
             t.done()
@@ -385,7 +401,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
             _check_limits(q0, np.where(on, lower, -np.inf), np.where(on, upper, np.inf), robot,
                           "initial.q", "tasks.joint_limits'")  # fmt: skip
             gain = _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt)
-            tasks.append(JointLimitTask(lower, upper, buf, weight, gain))
+            tasks.append(JointLimitTask(lower, upper, buf, weight, gain, priority=_priority(t)))
             t.done()
         raw_obstacles = top.raw("obstacles", [])
         if not isinstance(raw_obstacles, list):
@@ -411,6 +427,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     t.number("weight", minimum=0.0, scale=w_len, unit=W_UNIT),
                     _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt),
                     t.string("schedule", ("fixed", "smooth"), "fixed"),
+                    priority=_priority(t),
                 )
             )
             t.done()
@@ -426,6 +443,21 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     t.number("weight", minimum=0.0, scale=w_len, unit=W_UNIT),
                     _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt),
                     t.string("schedule", ("fixed", "smooth"), "smooth"),
+                    priority=_priority(t),
+                )
+            )
+            t.done()
+        if tk.has("posture"):
+            t = tk.table("posture")
+            where = t.where
+            has_ref = t.has("reference") or t.has("reference_deg")
+            ref = t.angles("reference", (n,)) if has_ref else None
+            tasks.append(
+                PostureTask(
+                    ref,
+                    t.number("weight", 1.0, minimum=0.0),
+                    t.number("gain", 1.0, minimum=0.0),
+                    priority=_priority(t),
                 )
             )
             t.done()

@@ -461,7 +461,31 @@ def simulate(
     write_error = _finish(rec, log, stop, write_error)
     if write_error is not None and not stop:
         stop = f"cannot write {write_error.filename}: {write_error.strerror or write_error}"
-    return rec.result(stop, write_error)
+    result = rec.result(stop, write_error)
+    warn_limits(result)
+    return result
+
+
+def warn_limits(result: SimResult) -> None:
+    """One :class:`~redundancy.exceptions.LimitWarning` per run when a hard limit was
+    relaxed or a pair penetrated, with the numbers (over every step taken), so that a run
+    whose floors gave way is never reported as a clean ``completed`` in silence."""
+    import warnings
+
+    from .exceptions import LimitWarning
+
+    lo, hi = result.stats.get("min", {}), result.stats.get("max", {})
+    said = []
+    relax = hi.get("relaxed", 0.0)
+    if np.isfinite(relax) and relax > 0.0:
+        said.append(f"hard limits relaxed (largest {relax:.3g} m/s or rad/s)")
+    dob, dse = lo.get("dmin_obstacle", np.inf), lo.get("dmin_self", np.inf)
+    if dob < 0.0 or dse < 0.0:
+        parts = [f"{name} {1e3 * d:.1f} mm" for name, d in (("obstacle", dob), ("self", dse))
+                 if d < 0.0]  # fmt: skip
+        said.append("the arm penetrated (" + ", ".join(parts) + ")")
+    if said:
+        warnings.warn("; ".join(said) + " during the run", LimitWarning, stacklevel=3)
 
 
 _KINDS = {L.C_OBST: "obstacle", L.C_SELF: "self"}

@@ -220,9 +220,11 @@ def solve_levels(
     levels solved one after another, each under the task rates of the levels above and, with
     ``limits``, under the hard limits (solved with daqp through qpsolvers: test oracles, not
     dependencies of the library). Level l minimises 1/2 q_dot^T (A_l + W_v) q_dot - b_l^T
-    q_dot subject to B q_dot = B x_{l-1}, B an orthonormal basis (numpy's SVD) of the range
-    of the stacked tasks above (eigenvalues above ``tol`` of the largest); the first level
-    is :func:`solve` or :func:`solve_limited`. Returns (q_dot, levels solved)."""
+    q_dot subject to the task rates of the levels above: without limits by the KKT system of
+    B q_dot = B x_{l-1}, B an orthonormal basis (numpy's eigh) of the range of the stacked
+    tasks above (eigenvalues above ``tol`` of the largest); with limits over x_{l-1} + N z,
+    N numpy's basis of the null space, under the hard limits (daqp). The first level is the
+    damped solve or the QP of :func:`solve_limited`. Returns (q_dot, levels solved)."""
     import qpsolvers
 
     n = config.robot.n
@@ -245,29 +247,38 @@ def solve_levels(
         A, b, _ = assemble(config, lev, zero, t)
         H = A + Wv
         kw = dict(solver="daqp", primal_tol=1e-12, dual_tol=1e-12)
-        eq = {}
+        N = None
         if li > 0:
             w, V = np.linalg.eigh(S)
-            rng = V[:, w > tol * max(np.abs(w).max(), 1e-300)]
-            if rng.shape[1] == n:
+            N = V[:, w <= tol * max(np.abs(w).max(), 1e-300)]
+            if N.shape[1] == 0:
                 break
-            if rng.shape[1]:
-                eq = dict(A=rng.T, b=rng.T @ x)
         if limits is None:
-            if eq:
-                K = np.block([[H, eq["A"].T], [eq["A"], np.zeros((eq["A"].shape[0],) * 2)]])
-                x = np.linalg.solve(K, np.concatenate([b, eq["b"]]))[:n]
-            else:
+            if N is None:
                 x = np.linalg.solve(H, b)
-        else:
+            else:  # the equality-constrained least squares, by its KKT system
+                B = V[:, w > tol * max(np.abs(w).max(), 1e-300)].T
+                K = np.block([[H, B.T], [B, np.zeros((B.shape[0],) * 2)]])
+                x = np.linalg.solve(K, np.concatenate([b, B @ x]))[:n]
+        elif N is None:
             G = -C if C.shape[0] else None
             h = -c_lo if C.shape[0] else None
-            y = qpsolvers.solve_qp(H, -b, G, h, lb=lo, ub=hi, **eq, **kw)
-            if y is None:
-                if li == 0:
-                    raise DivergenceError("the first level's QP is infeasible")
+            x = qpsolvers.solve_qp(H, -b, G, h, lb=lo, ub=hi, **kw)
+            if x is None:
+                raise DivergenceError("the first level's QP is infeasible")
+        else:  # in the coordinates of the freedom left, x + N z (daqp calls the equality
+            # form degenerate where active bounds depend on the rows above)
+            r = N.shape[1]
+            Gz = np.vstack([N, -N, -C @ N]) if C.shape[0] else np.vstack([N, -N])
+            hz = np.concatenate(
+                [np.maximum(hi - x, 0.0) + 1e-12, np.maximum(x - lo, 0.0) + 1e-12]
+                + ([np.maximum(C @ x - c_lo, 0.0) + 1e-12] if C.shape[0] else [])
+            )
+            fin = np.isfinite(hz)
+            z = qpsolvers.solve_qp(N.T @ H @ N, N.T @ (H @ x - b), Gz[fin], hz[fin], **kw)
+            if z is None:
                 break
-            x = y
+            x = x + N @ z.reshape(r)
         S = S + A
         solved += 1
     return x, solved

@@ -34,6 +34,10 @@ from .base import Configuration, TaskTerms, weight_vector
 
 MAX_LEVELS = 4  # priority levels the compiled step solves (0 .. MAX_LEVELS - 1)
 DEFAULT_GAIN = 100.0  # 1/s: K of a frame task given no gain (lowered to 1/dt, gain_at_period)
+# m: an orientation weight given none is the position weight times this squared, so that 1 rad
+# costs what 1 m does (the arms here reach about 1 m; mink's and pink's costs 1 and 1);
+# measured on the random scenes, docs/design.md "Choosing weights"
+ORIENTATION_LENGTH = 1.0
 FORMS = {"sin": 0, "angle": 1}
 
 
@@ -98,7 +102,7 @@ class FrameTarget:
     """What every frame task shares: the frame (``link``, ``offset``), the target (``path``
     or a fixed ``target``), ``gain`` and ``priority``. Not a task by itself."""
 
-    def _init_frame(self, kind: str) -> None:
+    def _init_frame(self, kind: str, gain_name: str | None = None) -> None:
         self.offset = as_offset(self.offset, f"{kind}.offset")
         if not isinstance(self.link, str):
             if self.link is not None and (
@@ -109,8 +113,11 @@ class FrameTarget:
                 )
         self.priority = as_priority(self.priority, f"{kind}.priority")
         self.gain_given = self.gain is not None
-        self.gain = as_scalar(DEFAULT_GAIN if self.gain is None else self.gain, f"{kind}.gain",
-                              minimum=0.0)  # fmt: skip
+        self.gain = as_scalar(
+            DEFAULT_GAIN if self.gain is None else self.gain,
+            gain_name or f"{kind}.gain",
+            minimum=0.0,
+        )
         if self.path is not None and not isinstance(self.path, Path):
             raise InputError(
                 f"{kind}.path: must be a redundancy.Path, got {type(self.path).__name__}"
@@ -187,8 +194,8 @@ class FrameTask(FrameTarget):
         offset: a point (3,) (m) or 4x4 pose fixed to the link.
         position_weight: scalar or (3,), >= 0, 1/m^2 (default 1e7, the book's 10 per mm^2).
         orientation_weight: scalar or (3,), >= 0, 1/rad^2. Not given: the position weight
-            times L^2, L the robot's characteristic length (m), so that 1 rad of orientation
-            error costs what L metres of position error do (docs/design.md "Choosing weights").
+            times L^2, L = ``ORIENTATION_LENGTH`` = 1 m, so that 1 rad of orientation error
+            costs what 1 m of position error does (docs/design.md "Choosing weights").
         gain: K (1/s); not given: 100, lowered to 1/dt in a Controller of longer period.
         priority: level of the hierarchy (0 first).
         form: orientation error "sin" (the book's k sin(phi)) or "angle" (k phi).
@@ -220,7 +227,7 @@ class FrameTask(FrameTarget):
         """The six row weights (1/m^2, then 1/rad^2) on ``robot``."""
         wo = self.orientation_weight
         if wo is None:
-            wo = self.position_weight * robot.characteristic_length**2
+            wo = self.position_weight * ORIENTATION_LENGTH**2
         return np.concatenate([self.position_weight, wo])
 
     def error(self, config: Configuration, t: float) -> np.ndarray:

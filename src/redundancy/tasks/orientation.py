@@ -20,10 +20,12 @@ from ..exceptions import InputError
 from ..path import Path
 from ..reference.pose import orientation_error
 from .base import Configuration, TaskTerms, weight_vector
-from .frame import FrameTarget
+from .frame import ORIENTATION_LENGTH, FrameTarget
 
 FORMS = {"sin": FORM_SIN, "angle": FORM_ANGLE}
-DEFAULT_WEIGHT = 1e3  # 1/rad^2: W_O of an orientation task given no weight
+# 1/rad^2: W_O of an orientation task given no weight: the default position weight 1e7 1/m^2
+# times (1 m)^2, so 1 rad costs what 1 m does (docs/design.md "Choosing weights")
+DEFAULT_WEIGHT = 1e7 * ORIENTATION_LENGTH**2
 
 
 @dataclass(eq=False)
@@ -33,8 +35,10 @@ class OrientationTask(FrameTarget):
     Args:
         path: desired poses (only rotations are used here), or None with ``target``.
         weight: W_O diagonal, scalar or (3,), >= 0, 1/rad^2. Not given:
-            ``DEFAULT_WEIGHT`` (docs/design.md, "Choosing weights"); ``weight_given`` says
-            which.
+            ``DEFAULT_WEIGHT`` = 1e7, the default W_P times (1 m)^2: 1 rad of orientation
+            error costs what 1 m of position error does (the book's 10 per rad^2 against 10
+            per mm^2 made 1 rad cost what 1 mm does, and the pose gave its orientation away
+            first: docs/design.md, "Choosing weights"); ``weight_given`` says which.
         gain: K_pO (1/s), >= 0. Not given: 100, or 1/dt in a Controller whose period is
             longer than 10 ms, as the position task. ``gain_given`` says which.
         form: ``"sin"`` (the book's k sin(phi)) or ``"angle"`` (k phi: zero only when the
@@ -66,7 +70,7 @@ class OrientationTask(FrameTarget):
             raise InputError(
                 f"orientation form: must be one of {tuple(FORMS)}, got {describe(self.form)}"
             )
-        self._init_frame("OrientationTask")
+        self._init_frame("OrientationTask", "orientation gain")
 
     def error(self, config: Configuration, t: float) -> np.ndarray:
         """e_O (rad), world frame."""

@@ -56,7 +56,7 @@ class PositionTask(FrameTarget):
 
             raise InputError("PositionTask.path: must be a redundancy.Path (or give a target)")
         self.weight = weight_vector(self.weight, "position weight", 3)
-        self._init_frame("PositionTask")
+        self._init_frame("PositionTask", "position gain")
 
     def error(self, config: Configuration, t: float) -> np.ndarray:
         """e_P = P_d - P (m)."""

@@ -42,6 +42,11 @@ def pack_task(task, robot, level: int, seg0: int, dt: float) -> tuple[np.ndarray
         row[L.T_W : L.T_W + 3] = task.position_weight
         row[L.T_W + 3 : L.T_W + 6] = task.orientation_weight
         return row, segs
+    if task.path is None and task.target is None:
+        raise InputError(
+            f"{type(task).__name__}.target: the task has neither a path nor a target "
+            "(give one, or call set_target before building the Controller)"
+        )
     k, T = task.link_index(robot)
     row[L.T_LINK] = k
     row[L.T_OFF : L.T_OFF + 16] = T.ravel()
