@@ -13,7 +13,7 @@ import argparse
 import sys
 import warnings
 
-from .exceptions import RedundancyError
+from .exceptions import LimitWarning, RedundancyError
 from .outputs import signals
 
 #: Longest error message printed (characters); longer ones are cut and say so.
@@ -186,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{w.message}"
             for w in caught
             if not issubclass(w.category, DeprecationWarning | PendingDeprecationWarning)
+            and not issubclass(w.category, LimitWarning)  # the run's summary says it itself
         )
         for msg in list(seen)[:5]:
             print(f"warning: {_cut(msg)}", file=sys.stderr)

@@ -690,7 +690,7 @@ def _markdown(rows) -> str:
     return "\n".join(out) + "\n"
 
 
-def reproduce(out_dir, only=None, progress: bool = False) -> dict:
+def _reproduce(out_dir, only=None, progress: bool = False) -> dict:
     """Run the figures (all, or the ids in ``only``) into ``out_dir``; write summary.md/json.
 
     Each row of the report has ``checks`` (with values), ``verdict`` (one of
@@ -733,3 +733,15 @@ def reproduce(out_dir, only=None, progress: bool = False) -> dict:
               "files": [str(p.relative_to(out)) for p in files]}
     (out / "summary.json").write_text(json.dumps(report, indent=2, default=lambda x: None))
     return report
+
+
+def reproduce(out_dir, only=None, progress: bool = False) -> dict:
+    """Every figure run and its claims, as :func:`_reproduce`; the book's WDLS runs that
+    penetrate (on purpose: the claims measure it) warn in the summary, not once per run."""
+    import warnings
+
+    from .exceptions import LimitWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LimitWarning)
+        return _reproduce(out_dir, only=only, progress=progress)

@@ -71,10 +71,15 @@ def metrics(result, scenario) -> dict:
 def run_one(scenario: dict, seed: int, base_dir: str = ".") -> dict:
     """Build the scenario document with the scenario loader, simulate it, return its
     metrics. ``seed`` is unused today (runs are deterministic) and kept for the interface."""
+    import warnings
+
+    from ..exceptions import LimitWarning
     from ..scenario import build_scenario
 
     sc = build_scenario(copy.deepcopy(scenario), base_dir)
-    return metrics(sc.run(), sc)
+    with warnings.catch_warnings():  # the metrics hold the penetration and relaxation
+        warnings.simplefilter("ignore", LimitWarning)
+        return metrics(sc.run(), sc)
 
 
 _FAILED = {
