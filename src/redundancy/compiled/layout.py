@@ -201,7 +201,7 @@ def levels_size(n, r):
     every level, their accumulated range, eigenvectors, the null-space basis, the reduced
     QP and its rows, the task table's frame Jacobians and 4x4s."""
     lv = MAXLEV * (n * n + n)
-    eig = 4 * n * n + 2 * n  # S, its copy, V, N; w, Ax
+    eig = 3 * n * n + 2 * n  # S, its copy, N; w, Ax
     red = n * n + 2 * n + (n + r) * n + 2 * (n + r) + (2 * n + r) + n  # H, g, z, C, lo/hi, lam, Cx
     tab = 12 * n + 56 + n  # J rows, two 4x4, small vectors; W_v's diagonal
     return lv + eig + red + tab + 8

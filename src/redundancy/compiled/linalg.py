@@ -182,52 +182,74 @@ def gram_into(J, rows, scale, S):
 
 
 @nb.njit(cache=True)
-def sym_eig_into(S, w, V, sweeps=30):
-    """Eigenvalues ``w`` (n,) and orthonormal eigenvectors (the columns of ``V`` (n, n)) of
-    the symmetric ``S`` (n, n), by cyclic Jacobi rotations; ``S`` is overwritten (its
-    diagonal ends as ``w``). Unsorted. Accurate to a few ulps of |S| for the small matrices
-    of a control step (n <= a few dozen); stops when the off-diagonal part is below 1e-15
-    of the Frobenius norm, or after ``sweeps`` sweeps."""
+def psd_null_basis(S, tol, N, perm, y):
+    """An orthonormal basis of the null space of the symmetric positive semi-definite
+    ``S`` (n, n), in the first r columns of ``N`` (n, n); returns r. ``S`` is overwritten.
+
+    Pivoted Cholesky (the largest remaining diagonal first) stops at the first pivot below
+    ``tol`` times the largest diagonal entry of S: with P S P^T = [L11; L21][L11; L21]^T of
+    rank k, the null space is P^T [-L11^-T L21^T; I] (n - k columns), orthonormalised by
+    modified Gram-Schmidt, twice. About n^3 / 3 flops: a tenth of a Jacobi eigensolver's
+    cost at n = 7. ``perm`` (int, n) and ``y`` (n) are scratch."""
     n = S.shape[0]
+    dmax = 0.0
     for i in range(n):
-        for j in range(n):
-            V[i, j] = 1.0 if i == j else 0.0
-    fro = 0.0
-    for i in range(n):
-        for j in range(n):
-            fro += S[i, j] * S[i, j]
-    for _ in range(sweeps):
-        off = 0.0
-        for i in range(n):
-            for j in range(i + 1, n):
-                off += S[i, j] * S[i, j]
-        if off <= 1e-30 * fro or off == 0.0:
+        perm[i] = i
+        if S[i, i] > dmax:
+            dmax = S[i, i]
+    k = 0
+    while k < n:
+        j = k
+        for i in range(k + 1, n):
+            if S[i, i] > S[j, j]:
+                j = i
+        if not S[j, j] > tol * dmax or dmax <= 0.0:
             break
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                apq = S[p, q]
-                if apq == 0.0:
-                    continue
-                theta = (S[q, q] - S[p, p]) / (2.0 * apq)
-                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
-                if theta < 0.0:
-                    t = -t
-                c = 1.0 / np.sqrt(t * t + 1.0)
-                s = t * c
-                for k in range(n):  # S = S G (columns p, q)
-                    skp = S[k, p]
-                    skq = S[k, q]
-                    S[k, p] = c * skp - s * skq
-                    S[k, q] = s * skp + c * skq
-                for k in range(n):  # S = G^T S (rows p, q)
-                    spk = S[p, k]
-                    sqk = S[q, k]
-                    S[p, k] = c * spk - s * sqk
-                    S[q, k] = s * spk + c * sqk
-                for k in range(n):
-                    vkp = V[k, p]
-                    vkq = V[k, q]
-                    V[k, p] = c * vkp - s * vkq
-                    V[k, q] = s * vkp + c * vkq
-    for i in range(n):
-        w[i] = S[i, i]
+        if j != k:  # symmetric swap of rows and columns k, j
+            for c in range(n):
+                t = S[k, c]
+                S[k, c] = S[j, c]
+                S[j, c] = t
+            for r in range(n):
+                t = S[r, k]
+                S[r, k] = S[r, j]
+                S[r, j] = t
+            t = perm[k]
+            perm[k] = perm[j]
+            perm[j] = t
+        d = np.sqrt(S[k, k])
+        S[k, k] = d
+        for i in range(k + 1, n):
+            S[i, k] /= d
+        for i in range(k + 1, n):
+            for c in range(k + 1, i + 1):
+                S[i, c] -= S[i, k] * S[c, k]
+                S[c, i] = S[i, c]
+        k += 1
+    r = n - k
+    for a in range(r):  # column a: y2 = e_a, y1 = -L11^-T L21^T e_a (back substitution)
+        for i in range(n):
+            y[i] = 0.0
+        y[k + a] = 1.0
+        for i in range(k - 1, -1, -1):
+            s = -S[k + a, i]  # -(L21^T e_a)_i = -L21[a, i]
+            for j in range(i + 1, k):
+                s -= S[j, i] * y[j]
+            y[i] = s / S[i, i]
+        for i in range(n):
+            N[perm[i], a] = y[i]
+    for _ in range(2):  # modified Gram-Schmidt, twice
+        for a in range(r):
+            for b in range(a):
+                s = 0.0
+                for i in range(n):
+                    s += N[i, a] * N[i, b]
+                for i in range(n):
+                    N[i, a] -= s * N[i, b]
+            s = 0.0
+            for i in range(n):
+                s += N[i, a] * N[i, a]
+            s = np.sqrt(s)
+            for i in range(n):
+                N[i, a] /= s
+    return r

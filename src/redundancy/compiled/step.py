@@ -47,9 +47,13 @@ I_LEN = 21
 
 @nb.njit(cache=True)
 def qp_sizes(n, m, o, k):
-    """(floats, ints) of QP scratch for the largest relaxed QP a step can meet."""
+    """(floats, ints) of QP scratch for the largest QP a step can meet: the relaxed one
+    (n + r variables, r rows) or a lower priority level's (at most n variables, n + r rows),
+    plus n ints for the lower levels' pivoting (:mod:`.stages.hierarchy`)."""
     r = L.row_capacity(m, o, k)
-    return qp_workspace_size(n + r, r)
+    f1, i1 = qp_workspace_size(n + r, r)
+    f2, i2 = qp_workspace_size(n, n + r)
+    return max(f1, f2), max(i1, i2) + n
 
 
 @nb.njit(cache=True)

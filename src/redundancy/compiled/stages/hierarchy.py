@@ -4,8 +4,10 @@ above leave (ours; the lexicographic scheme of TSID, mc_rtc and daqp's hierarchi
 Level 0 is the book's solve (WDLS, eq. 3.3.7) or the QP under the hard limits, with the
 damping W_v, giving x_0. With S_l = sum_{j<l} J_j^T W_j J_j the stacked tasks of the levels
 above (damping excluded), every q_dot that keeps their task rates J_j q_dot = J_j x_{l-1}
-is x_{l-1} + N z, N an orthonormal basis of the null space of S_l (its eigenvectors with
-eigenvalue <= P_NULLTOL times the largest). Level l then solves
+is x_{l-1} + N z, N an orthonormal basis of the null space of S_l (pivoted Cholesky, which
+stops at the first pivot below P_NULLTOL times the largest diagonal entry, then modified
+Gram-Schmidt: :func:`redundancy.compiled.linalg.psd_null_basis`, a tenth of the cost of a
+Jacobi eigensolver at n = 7). Level l then solves
 
     minimise  1/2 z^T N^T (A_l + W_v) N z + z^T N^T ((A_l + W_v) x_{l-1} - b_l)
 
@@ -26,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .. import layout as L
-from ..linalg import cholesky_solve, sym_eig_into
+from ..linalg import cholesky_solve, psd_null_basis
 from ..qp import solve_qp
 from ..views import view2
 
@@ -51,10 +53,9 @@ def lower_levels(As, bs, nlev, wv, x, qp, lo, hi, C, rlo, nr, lim, prm, fws, iws
     o = 0
     S = view2(sc[o : o + n * n], n, n)
     o += n * n
-    Sv = view2(sc[o : o + n * n], n, n)
+    Sv = view2(sc[o : o + n * n], n, n)  # S's copy, factored by the pivoting
     o += n * n
-    V = view2(sc[o : o + n * n], n, n)
-    o += n * n
+    perm = iws[iws.shape[0] - n :]  # the last n ints: the pivoting's (step.qp_sizes)
     w = sc[o : o + n]
     o += n
     Ax = sc[o : o + n]
@@ -82,17 +83,7 @@ def lower_levels(As, bs, nlev, wv, x, qp, lo, hi, C, rlo, nr, lim, prm, fws, iws
         for i in range(n):
             for j in range(n):
                 Sv[i, j] = S[i, j]
-        sym_eig_into(Sv, w, V)
-        wmax = 0.0
-        for i in range(n):
-            if abs(w[i]) > wmax:
-                wmax = abs(w[i])
-        r = 0
-        for i in range(n):
-            if w[i] <= tol * wmax:
-                for k in range(n):
-                    N[k, r] = V[k, i]
-                r += 1
+        r = psd_null_basis(Sv, tol, N, perm, w)
         if r == 0:
             break
         A = As[lev]
