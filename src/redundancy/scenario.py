@@ -21,7 +21,7 @@ from ._table import Table, read_toml
 from ._validate import cut, describe
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
-from .exceptions import RedundancyError, ScenarioError
+from .exceptions import InputError, RedundancyError, ScenarioError
 from .motion import Linear, Periodic, Static, Waypoints
 from .path import Path
 from .robot import Robot
@@ -34,7 +34,7 @@ from .tasks import (
     SelfCollisionTask,
 )
 from .tasks.obstacles import MovingObstacle
-from .tasks.posture import PostureTask
+from .tasks.posture import JointTask, PostureTask
 
 UNITS = {"m": 1.0, "mm": 1e-3}
 W_UNIT = " (a weight per mm^2 is multiplied by 1e6)"
@@ -244,6 +244,25 @@ def _obstacle_label(k: int, ob: MovingObstacle) -> str:
     return f"obstacles[{k}]" + (f" ({cut(ob.name, 40)!r})" if ob.name else "")
 
 
+def _frame_keys(t, robot, scale: float) -> dict:
+    """``link`` (an index into the robot's frames or a link name) and ``offset`` (a point, in
+    the file's length unit) of a position or orientation task, checked."""
+    out: dict = {}
+    if t.has("link"):
+        v = t.raw("link")
+        if isinstance(v, bool) or not isinstance(v, int | str):
+            raise ScenarioError(f"{t.path('link')}: must be a link index or name, got "
+                                f"{describe(v)}")  # fmt: skip
+        try:
+            robot.link_frame(v, t.path("link"))
+        except InputError as exc:
+            raise ScenarioError(str(exc)) from None
+        out["link"] = v
+    if t.has("offset"):
+        out["offset"] = t.array("offset", (3,), scale=scale)
+    return out
+
+
 def _priority(t) -> int:
     """A task's ``priority`` level (0 first, the default), a whole number in 0..3."""
     from .tasks.frame import MAX_LEVELS
@@ -363,6 +382,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     t.array("weight", None, minimum=0.0, scale=w_len, unit=W_UNIT),
                     _pose_gain(t, dt),
                     priority=_priority(t),
+                    **_frame_keys(t, robot, s),
                 )
             )
             t.done()
@@ -376,6 +396,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     _pose_gain(t, dt),
                     t.string("form", ("sin", "angle"), "sin"),
                     priority=_priority(t),
+                    **_frame_keys(t, robot, s),
                 )
             )
             t.done()
@@ -443,6 +464,20 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
                     t.number("weight", minimum=0.0, scale=w_len, unit=W_UNIT),
                     _check_gain(t, t.number("gain", 1.0, minimum=0.0), dt),
                     t.string("schedule", ("fixed", "smooth"), "smooth"),
+                    priority=_priority(t),
+                )
+            )
+            t.done()
+        if tk.has("joints"):
+            t = tk.table("joints")
+            where = t.where
+            js = [j - 1 for j in t.integers("joints", 1, n)]
+            tasks.append(
+                JointTask(
+                    js,
+                    t.angles("values", (len(js),)),
+                    t.number("weight", 1e3, minimum=0.0),
+                    t.number("gain", 10.0, minimum=0.0),
                     priority=_priority(t),
                 )
             )

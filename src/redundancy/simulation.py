@@ -129,6 +129,8 @@ def log_names(n: int) -> list[str]:
             "penetration",
             "relaxed",
             "n_limits",
+            "levels_solved",
+            "residual_0",
         ]
     )
 
@@ -154,6 +156,8 @@ _DIAG_SLICES = (
     (L.D_PEN, 1),
     (L.D_RELAX, 1),  # QP mode: largest relaxation of a hard limit (m/s or rad/s), else 0
     (L.D_NLIM, 1),  # QP mode: hard limits active at the solution, else 0
+    (L.D_LSOLVED, 1),  # priority levels solved (1 with one level)
+    (L.D_RES, 1),  # the first level's weighted rate residual
 )
 
 
