@@ -3,8 +3,9 @@
 ``Controller(robot, tasks, damping)`` reads its parameters from the same task objects the
 numpy solver (:func:`redundancy.solver.solve`) uses, packs them into a few flat arrays once,
 and then ``step(q, t)`` runs :func:`redundancy.compiled.step.step`: kinematics, desired pose,
-errors, damping, joint-limit, obstacle and self-collision rows, and the Cholesky solve,
-writing into buffers it owns. Nothing is allocated per step; the returned ``q_dot`` and
+errors, damping, the task table (every other frame, posture, joint and relative task),
+joint-limit, obstacle and self-collision rows, the Cholesky solve or the QP, and the lower
+priority levels, writing into buffers it owns. Nothing is allocated per step; the returned ``q_dot`` and
 the diagnostics are views that the next step overwrites.
 """
 
@@ -112,8 +113,15 @@ class Controller:
 
     Args:
         robot: the arm.
-        tasks: any of PositionTask, OrientationTask (sharing one Path), JointLimitTask,
-            ObstacleTask, SelfCollisionTask; at most one of each kind.
+        tasks: any number of PositionTask, OrientationTask, FrameTask, PostureTask,
+            JointTask and RelativeFrameTask, on any frame (``link=``, ``offset=``), and at
+            most one each of JointLimitTask, ObstacleTask, SelfCollisionTask. The first
+            position and orientation task that follow a Path on the end effector are the
+            book's main task (the step's pose stage); every other one runs from the step's
+            task table (no new kernel). Each task's ``priority`` (0 first, at most 4 levels)
+            is a level of a strict hierarchy: a lower level acts only in the freedom the
+            levels above leave (``residuals``, ``levels_solved``; docs/design.md "Task stack
+            and priorities"). With more than one level, ``speed_limits`` is refused.
         damping: FixedDamping or VariableDamping.
         diagnostics: compute the condition number and the smallest self distance in every
             step (about 2-3 us of a 5-7 us step). Off by default: ``value("cond")`` and
@@ -323,12 +331,16 @@ class Controller:
         """Let ``task.set_target`` reach this controller's packed rows between steps."""
         for k, task in enumerate(self._table_tasks):
             if hasattr(task, "_bindings"):
-                task._bindings.writers.append(lambda t, k=k: write_target(self.tab[k], t))
+                task._bindings.add(self, "_retarget", k)
         for task in self._pose_tasks:
             if task is not None:
-                task._bindings.writers.append(self._hold_main)
+                task._bindings.add(self, "_hold_main", None)
 
-    def _hold_main(self, task) -> None:
+    def _retarget(self, k: int, task) -> None:
+        """A table task given a new target: write it into its packed row."""
+        write_target(self.tab[k], task)
+
+    def _hold_main(self, _key, task) -> None:
         """A main-path task given a target: every segment of the main path holds it (no
         allocation; the other sub-task keeps following its own part of the path)."""
         from .compiled.pose import SEG_K, SEG_P0, SEG_P1, SEG_PHI, SEG_R0

@@ -86,15 +86,24 @@ def gain_at_period(task, dt: float) -> float:
 
 
 class Bindings:
-    """The packed rows of the controllers a task runs in, so that ``set_target`` between
-    steps reaches the compiled step without repacking (no allocation)."""
+    """The controllers a task runs in, so that ``set_target`` between steps reaches their
+    packed rows without repacking (no allocation). Held weakly: a task does not keep a
+    controller alive."""
 
     def __init__(self) -> None:
-        self.writers: list = []
+        self.writers: list = []  # (weak reference to a controller, its method's name, key)
+
+    def add(self, owner, method: str, key) -> None:
+        import weakref
+
+        self.writers = [w for w in self.writers if w[0]() is not None]
+        self.writers.append((weakref.ref(owner), method, key))
 
     def notify(self, task) -> None:
-        for w in self.writers:
-            w(task)
+        for ref, method, key in self.writers:
+            owner = ref()
+            if owner is not None:
+                getattr(owner, method)(key, task)
 
 
 @dataclass(eq=False)
