@@ -5,8 +5,8 @@ numpy solver (:func:`redundancy.solver.solve`) uses, packs them into a few flat 
 and then ``step(q, t)`` runs :func:`redundancy.compiled.step.step`: kinematics, desired pose,
 errors, damping, the task table (every other frame, posture, joint and relative task),
 joint-limit, obstacle and self-collision rows, the Cholesky solve or the QP, and the lower
-priority levels, writing into buffers it owns. Nothing is allocated per step; the returned ``q_dot`` and
-the diagnostics are views that the next step overwrites.
+priority levels, writing into buffers it owns. Nothing is allocated per step; the returned
+``q_dot`` and the diagnostics are views that the next step overwrites.
 """
 
 from __future__ import annotations
