@@ -339,28 +339,35 @@ def _f(x) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
 
 
-def mjcf(scene: Scene) -> str:
-    """An MJCF string of the same arm: nested bodies placed by ``P`` (quaternions from the
-    rotation matrices), hinge joints about z with the limits, the bodies as capsule/sphere
-    geoms, a ``tip`` site, and one mocap body per obstacle with a sphere geom."""
-    r = scene.robot
-    _check_z_axes(r)
+def arm_mjcf(r: rd.Robot, model: str, dt: float, place) -> list[str]:
+    """The opening MJCF lines of a scene with the arm: its bodies as geoms (capsule, flat
+    cylinder or sphere; ``place(r, j)`` gives body j's (link, p0, p1) in its link's MuJoCo
+    frame) and its chain (:func:`chain_mjcf`), up to the world body's contents."""
     by_link: dict[int, list[str]] = {k: [] for k in range(r.n + 1)}
     for j in range(r.bodies.shape[0]):
-        link, p0, p1 = body_in_link(r, j)
+        link, p0, p1 = place(r, j)
         rad = float(r.bodies[j, 8])
-        if int(r.bodies[j, 1]) == 1 and np.linalg.norm(p1 - p0) > 1e-12:
-            g = f'<geom name="b{j}" type="capsule" fromto="{_f([*p0, *p1])}" size="{rad!r}"'
+        kind = int(r.bodies[j, 1])
+        if kind in (1, 2) and np.linalg.norm(p1 - p0) > 1e-12:
+            typ = "capsule" if kind == 1 else "cylinder"
+            g = f'<geom name="b{j}" type="{typ}" fromto="{_f([*p0, *p1])}" size="{rad!r}"'
         else:
             g = f'<geom name="b{j}" type="sphere" pos="{_f(p0)}" size="{rad!r}"'
         by_link[link].append(g + ' contype="0" conaffinity="0"/>')
     lines = [
-        '<mujoco model="panda_peer_scene">',
+        f'<mujoco model="{model}">',
         '  <compiler angle="radian"/>',
-        f'  <option timestep="{DT!r}" gravity="0 0 0"/>',
+        f'  <option timestep="{dt!r}" gravity="0 0 0"/>',
         "  <worldbody>",
     ]
     lines += ["    " + g for g in by_link[0]]
+    return lines + chain_mjcf(r, by_link)
+
+
+def chain_mjcf(r: rd.Robot, by_link: dict) -> list[str]:
+    """The MJCF lines of the arm's chain: nested bodies placed by ``r.P``, hinge joints about
+    ``r.axes`` with the limits, each link's geom lines ``by_link[k]``, a ``tip`` site."""
+    lines: list[str] = []
     indent = "    "
     for i in range(r.n):
         T = r.P[i]
@@ -371,8 +378,8 @@ def mjcf(scene: Scene) -> str:
         indent += "  "
         lines.append(f'{indent}<inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
         lines.append(
-            f'{indent}<joint name="j{i + 1}" type="hinge" axis="0 0 1" limited="true" '
-            f'range="{_f([r.lower[i], r.upper[i]])}"/>'
+            f'{indent}<joint name="j{i + 1}" type="hinge" axis="{_f(r.axes[i])}" '
+            f'limited="true" range="{_f([r.lower[i], r.upper[i]])}"/>'
         )
         lines += [indent + g for g in by_link[i + 1]]
     T = r.P[r.n]
@@ -382,6 +389,36 @@ def mjcf(scene: Scene) -> str:
     for _ in range(r.n):
         indent = indent[:-2]
         lines.append(f"{indent}</body>")
+    return lines
+
+
+def version(dist: str) -> str:
+    """The installed version of ``dist``, or "-"."""
+    import importlib.metadata as md
+
+    try:
+        return md.version(dist)
+    except md.PackageNotFoundError:
+        return "-"
+
+
+def available(module: str) -> bool:
+    """Whether ``module`` imports here (said on stdout when it does not)."""
+    try:
+        __import__(module)
+    except Exception as exc:  # any import failure means "not usable"
+        print(f"{module} is not usable here ({type(exc).__name__}: {exc}); skipping it")
+        return False
+    return True
+
+
+def mjcf(scene: Scene) -> str:
+    """An MJCF string of the same arm: nested bodies placed by ``P`` (quaternions from the
+    rotation matrices), hinge joints about z with the limits, the bodies as capsule/sphere
+    geoms, a ``tip`` site, and one mocap body per obstacle with a sphere geom."""
+    r = scene.robot
+    _check_z_axes(r)
+    lines = arm_mjcf(r, "panda_peer_scene", DT, body_in_link)
     for k, c in enumerate(scene.centres(0.0)):
         lines.append(f'    <body name="obstacle{k}" mocap="true" pos="{_f(c)}">')
         lines.append(

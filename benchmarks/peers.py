@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.metadata as md
 import json
 import platform
 import sys
@@ -470,20 +469,7 @@ def check_models(scene: S.Scene, which: set) -> dict:
 
 
 # ---------------------------------------------------------------- main
-def version(dist: str) -> str:
-    try:
-        return md.version(dist)
-    except md.PackageNotFoundError:
-        return "-"
-
-
-def available(module: str) -> bool:
-    try:
-        __import__(module)
-    except Exception as exc:  # any import failure means "not usable"
-        print(f"{module} is not usable here ({type(exc).__name__}: {exc}); skipping it")
-        return False
-    return True
+version, available = S.version, S.available
 
 
 def run_scene(name: str, scene: S.Scene, specs: list, args) -> dict:

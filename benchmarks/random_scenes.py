@@ -35,7 +35,6 @@ printed). Numbers: docs/peers.md, "Random scenes".
 from __future__ import annotations
 
 import argparse
-import importlib.metadata as md
 import json
 import platform
 import sys
@@ -45,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _peer_scene as PS  # noqa: E402
 import _random_scenes as G  # noqa: E402
 
 import redundancy as rd  # noqa: E402
@@ -163,58 +163,13 @@ def _f(x) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
 
 
-def _quat_wxyz(R: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
-    q = pin.Quaternion(R.copy())  # x, y, z, w
-    return np.array([q.w, q.x, q.y, q.z])
-
-
 def mjcf(scene: G.Scene) -> str:
     """An MJCF string of the scene's arm (as benchmarks/_peer_scene.mjcf, for any joint axis
     and for flat cylinders): nested bodies placed by ``P``, hinge joints about ``axes``
     with the limits, the bodies as geoms, a ``tip`` site, one mocap body per sphere."""
     r = scene.robot
     _check_revolute(r)
-    by_link: dict[int, list[str]] = {k: [] for k in range(r.n + 1)}
-    for j in range(r.bodies.shape[0]):
-        link, p0, p1 = body_in_link(r, j)
-        rad = float(r.bodies[j, 8])
-        kind = int(r.bodies[j, 1])
-        long = np.linalg.norm(p1 - p0) > 1e-12
-        if kind in (1, 2) and long:
-            typ = "capsule" if kind == 1 else "cylinder"
-            g = f'<geom name="b{j}" type="{typ}" fromto="{_f([*p0, *p1])}" size="{rad!r}"'
-        else:
-            g = f'<geom name="b{j}" type="sphere" pos="{_f(p0)}" size="{rad!r}"'
-        by_link[link].append(g + ' contype="0" conaffinity="0"/>')
-    lines = [
-        '<mujoco model="random_scene">',
-        '  <compiler angle="radian"/>',
-        f'  <option timestep="{G.DT!r}" gravity="0 0 0"/>',
-        "  <worldbody>",
-    ]
-    lines += ["    " + g for g in by_link[0]]
-    indent = "    "
-    for i in range(r.n):
-        lines.append(
-            f'{indent}<body name="link{i + 1}" pos="{_f(r.P[i][:3, 3])}" '
-            f'quat="{_f(_quat_wxyz(r.P[i][:3, :3]))}">'
-        )
-        indent += "  "
-        lines.append(f'{indent}<inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>')
-        lines.append(
-            f'{indent}<joint name="j{i + 1}" type="hinge" axis="{_f(r.axes[i])}" '
-            f'limited="true" range="{_f([r.lower[i], r.upper[i]])}"/>'
-        )
-        lines += [indent + g for g in by_link[i + 1]]
-    T = r.P[r.n]
-    lines.append(
-        f'{indent}<site name="tip" pos="{_f(T[:3, 3])}" quat="{_f(_quat_wxyz(T[:3, :3]))}"/>'
-    )
-    for _ in range(r.n):
-        indent = indent[:-2]
-        lines.append(f"{indent}</body>")
+    lines = PS.arm_mjcf(r, "random_scene", G.DT, body_in_link)
     for k, s in enumerate(scene.spheres):
         lines += [
             f'    <body name="obstacle{k}" mocap="true" pos="{_f(s.start)}">',
@@ -560,20 +515,7 @@ def report(results: dict, scenes: dict, runners: list[str], note: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def version(dist: str) -> str:
-    try:
-        return md.version(dist)
-    except md.PackageNotFoundError:
-        return "-"
-
-
-def available(module: str) -> bool:
-    try:
-        __import__(module)
-    except Exception as exc:  # any import failure means "not usable"
-        print(f"{module} is not usable here ({type(exc).__name__}: {exc})")
-        return False
-    return True
+version, available = PS.version, PS.available
 
 
 def check_models(scene: G.Scene, mujoco_too: bool) -> dict:
