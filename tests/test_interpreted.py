@@ -45,6 +45,18 @@ def _cylinder_controller():
     return rd.Controller(robot, tasks, rd.FixedDamping(0.05), diagnostics=True)
 
 
+def _stack_controller():
+    """The README's QP scene with a task stack on three levels: two frame tasks (links 3 and
+    5) and a posture task below the pose (the task table and the lower levels' code)."""
+    robot = rd.robots.panda()
+    base = _readme_controller(robot, "qp")
+    F = robot.frames(robot.home)
+    extra = [rd.FrameTask(target=F[3], link=3, position_weight=1e4, priority=1),
+             rd.FrameTask(target=F[5], link=5, position_weight=1e4, priority=1),
+             rd.PostureTask(priority=2)]  # fmt: skip
+    return rd.Controller(robot, base.tasks + extra, base.damping, solver="qp")
+
+
 def _twin_run(ctrl, q0, steps, dt=0.01):
     """Step the compiled controller and the interpreted step on a copy of its buffers from
     the same start; returns the largest difference of q_dot and of every output."""
@@ -86,8 +98,9 @@ def _twin_run(ctrl, q0, steps, dt=0.01):
         lambda: _readme_controller(rd.robots.panda(), "qp"),
         lambda: _readme_controller(rd.robots.panda(), "wdls"),
         _cylinder_controller,
+        _stack_controller,
     ],
-    ids=["readme-qp", "readme-wdls", "rediestro-cylinder"],
+    ids=["readme-qp", "readme-wdls", "rediestro-cylinder", "stack-qp"],
 )
 def test_interpreted_step_equals_the_compiled_step(make):
     # the twin really is interpreted (a loader that handed back numba's kernels would pass)
