@@ -482,6 +482,28 @@ def test_unresolved_package_lists_where_it_looked(monkeypatch):
         assert where in msg, where
 
 
+UR5 = "robots/ur_description/urdf/ur5_robot.urdf"
+UR5_SRDF = "robots/ur_description/srdf/ur5.srdf"
+
+
+def test_urdf_and_srdf_given_as_package_uris_load():
+    erd = _erd()
+    a = rd.Robot.from_urdf(f"package://example-robot-data/{UR5}", "base_link", "tool0",
+                           srdf=f"package://example-robot-data/{UR5_SRDF}")
+    b = rd.Robot.from_urdf(erd / UR5, "base_link", "tool0", srdf=erd / UR5_SRDF)
+    _same(a, b)
+
+
+@pytest.mark.parametrize("which", ["urdf", "srdf"])
+def test_a_bad_package_uri_is_printed_as_given(which):
+    bad = "package://no_such_pkg/robots/x/arm.urdf"
+    src, srdf = (bad, None) if which == "urdf" else (ARM, bad)
+    with pytest.raises(ModelError) as e:
+        rd.Robot.from_urdf(src, "world", "tool", srdf=srdf)
+    msg = str(e.value)
+    assert "\n" not in msg and f"'{bad}'" in msg and "'no_such_pkg'" in msg, msg
+
+
 def test_urdf_string_errors_are_one_line():
     with pytest.raises(ModelError, match=r"^<urdf string>: not valid XML"):
         rd.Robot.from_urdf("<robot name='x'><link name='a'>", "a", "b")

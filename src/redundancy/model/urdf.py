@@ -597,6 +597,14 @@ def _pair_names(spec, key: str, links: Sequence[str]) -> list[tuple[int, int]]:
     return out
 
 
+def _uri(source, package_dirs):
+    """A URDF/SRDF given as a ``package://`` or ``file://`` URI: its file (as mesh URIs
+    resolve, from the working directory); any other source as it is."""
+    if isinstance(source, str) and source.startswith(("package://", "file://")):
+        return resolve_uri(source, None, package_dirs)
+    return source
+
+
 def _home(home: object) -> str | np.ndarray:
     if isinstance(home, str):
         return home
@@ -626,7 +634,8 @@ def load_urdf_robot(
     of a URDF (metres, radians; the world frame is ``base_link``'s frame).
 
     Args:
-        source: the URDF as a path, as its text (e.g. ROS 2's ``robot_description``: a
+        source: the URDF as a path (or a ``package://pkg/...`` URI, resolved as mesh URIs
+            are: :func:`resolve_uri`), as its text (e.g. ROS 2's ``robot_description``: a
             string starting with ``<`` or holding ``<robot``) or as a file object.
         base_link, tip_link: link names; ``tip_link`` must be downstream of ``base_link``.
         package_dirs: directories searched first for ``package://pkg/...`` mesh URIs
@@ -659,6 +668,7 @@ def load_urdf_robot(
     from . import home as hm
     from . import pairs as pr
 
+    source, srdf = _uri(source, package_dirs), _uri(srdf, package_dirs)
     urdf, capsules, path, fname = _parse(source)
     urdf_dir = None if path is None else path.parent
     ch = _chain(urdf, fname, base_link, tip_link)
