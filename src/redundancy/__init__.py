@@ -9,6 +9,11 @@ joint-limit, obstacle and self-collision avoidance, in SI units (m, rad, s).
     robot.fk(robot.home)          # 4x4 end-effector pose
 """
 
+# ruff: noqa: E402 (the guard below must run before the imports that follow it)
+from .outputs.signals import guard_startup as _guard_startup
+
+_guard_startup()  # the command line: Ctrl-C during the imports below exits 130, one line
+
 from . import geometry, limits, robots
 from .compiled.warmup import wait_compiled
 from .controller import Controller, LimitRow

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from pathlib import Path
 
 from .exceptions import LimitWarning, RedundancyError
 from .outputs import signals
@@ -30,6 +31,11 @@ def _cut(text: str, limit: int = MAX_MESSAGE) -> str:
 
 def _err(text: str) -> None:
     print(f"error: {_cut(text)}", file=sys.stderr)
+
+
+def _mm(metres) -> str:
+    """A distance for a message: mm, to 0.1 mm (``n/a`` when there was none)."""
+    return "n/a" if metres is None else f"{float(metres) * 1000:.1f} mm"
 
 
 def _limit_warnings(summary: dict) -> None:
@@ -58,7 +64,7 @@ def _run(args) -> int:
     print(
         f"{sc.name}: {result.steps} steps, max |e_P| "
         f"{(summary['max_ep_norm_m'] or 0.0) * 1000:.3f} mm, "
-        f"max |e_O| {summary['max_eo_norm_rad'] or 0.0:.4f} rad -> {args.out}"
+        f"max |e_O| {summary['max_eo_norm_rad'] or 0.0:.4f} rad -> {Path(args.out)}"
     )
     _limit_warnings(summary)
     if summary.get("max_relaxed"):
@@ -72,7 +78,8 @@ def _run(args) -> int:
     if summary["penetration"]:
         print(
             f"warning: the arm penetrated an obstacle or itself (min obstacle distance "
-            f"{summary['min_dmin_obstacle_m']}, min self distance {summary['min_dmin_self_m']} m)"
+            f"{_mm(summary['min_dmin_obstacle_m'])}, min self distance "
+            f"{_mm(summary['min_dmin_self_m'])})"
         )
         code = 1
     if not result.completed:
@@ -101,7 +108,7 @@ def _reproduce(args) -> int:
     report = reproduce(args.out, only=args.only, progress=not args.quiet)
     bad = [r for r in report["rows"] if r["holds"] is False]
     print(
-        f"wrote {len(report['files'])} figures and {args.out}/summary.md "
+        f"wrote {len(report['files'])} figures and {Path(args.out) / 'summary.md'} "
         f"({len(report['rows']) - len(bad)}/{len(report['rows'])} claims hold)"
     )
     return 0
@@ -124,9 +131,17 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="redundancy", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog="redundancy",
+        formatter_class=lambda prog: argparse.HelpFormatter(prog, max_help_position=16),
+        description="Real-time redundancy resolution for robot arms: run a scenario file, "
+        "check a finished run, reproduce the book's figures, view a replay, run a sweep.",
+        epilog="Exit codes: 0 success; 1 a run that stopped early, penetrated, or that verify "
+        "finds wrong; 2 a user mistake or a system failure (one 'error:' line); 130 Ctrl-C. "
+        "'redundancy COMMAND --help' gives a command's options; docs/scenarios.md the files.",
+    )
     p.add_argument("--version", action="version", version=f"redundancy {_version()}")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, title="commands")
     r = sub.add_parser("run", help="run one scenario file")
     r.add_argument("scenario", help="scenario TOML file (see docs/scenarios.md)")
     r.add_argument("--out", default="out", help="output directory (default: out)")

@@ -372,11 +372,13 @@ def _checked(controller, q0, duration, dt, max_position_error, max_samples):
     h = as_scalar(dt, "dt", positive=True)
     if h > T:
         raise InputError(f"dt ({h} s) must not exceed the duration ({T} s)")
-    steps = int(round(T / h)) + 1
-    if steps > MAX_STEPS:
+    ratio = T / h  # inf for a subnormal dt
+    if not ratio < MAX_STEPS:
         raise InputError(
-            f"duration / dt = {steps - 1:.3g} steps: more than the {MAX_STEPS:.0e} a run may take"
+            f"dt: {h:g} s makes duration / dt = {ratio:.3g} steps: more than the "
+            f"{MAX_STEPS:.0e} a run may take"
         )
+    steps = int(round(ratio)) + 1
     if max_position_error is not None:
         max_position_error = as_scalar(max_position_error, "max_position_error", positive=True)
     if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -33,6 +34,34 @@ class Interrupted(KeyboardInterrupt):
     def exit_code(self) -> int:
         """The shell's convention: 128 + the signal number (130 for Ctrl-C)."""
         return 128 + self.signum
+
+
+#: The modules ``python -m`` runs as the command line (the console script is ``redundancy``).
+CLI_MODULES = ("redundancy", "redundancy.cli", "redundancy.__main__")
+
+
+def _is_command_line() -> bool:
+    """Whether this process is the ``redundancy`` command (console script or ``python -m``)."""
+    if sys.argv and os.path.basename(sys.argv[0]) == "redundancy":
+        return True
+    argv = list(getattr(sys, "orig_argv", ()))  # during ``-m``'s import, sys.argv[0] is "-m"
+    return "-m" in argv[:-1] and argv[argv.index("-m") + 1] in CLI_MODULES
+
+
+def _startup_handler(signum, frame) -> None:
+    os.write(2, f"error: interrupted: {signal.Signals(signum).name}\n".encode())
+    os._exit(128 + signum)  # nothing is written yet: no cleanup to do
+
+
+def guard_startup() -> None:
+    """For the command line only: Ctrl-C while the package imports numpy and numba (the
+    first second) exits 130 with one line, as :func:`handled` does later, instead of a
+    traceback. The Python API keeps Python's KeyboardInterrupt."""
+    import threading
+
+    if _is_command_line() and threading.current_thread() is threading.main_thread():
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _startup_handler)
 
 
 _state = {"installed": False, "depth": 0, "count": 0, "pending": 0, "first": 0, "raised": False}
