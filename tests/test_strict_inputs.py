@@ -220,6 +220,18 @@ def test_misspelt_key_gets_a_suggestion(tmp_path):
              r"^limits\.velocty: unknown key \(did you mean 'velocity'\?\)$", rd.ModelError)
 
 
+@pytest.mark.parametrize("task", ["obstacles", "self_collision"])
+def test_misspelt_required_key_is_named_not_missing(task):
+    raw = copy.deepcopy(OBST)
+    raw["tasks"].setdefault(task, {"weight": 1.0, "margin": 10.0})
+    raw["tasks"][task]["wieght"] = raw["tasks"][task].pop("weight")
+    one_line(lambda: build_scenario(raw),
+             rf"^tasks\.{task}\.wieght: unknown key \(did you mean 'weight'\?\)$",
+             rd.ScenarioError)
+    del raw["tasks"][task]["wieght"]  # nothing like it: then it is missing
+    one_line(lambda: build_scenario(raw), rf"^tasks\.{task}\.weight: missing$", rd.ScenarioError)
+
+
 def test_weight_overflow_names_the_field_without_a_warning():
     for path in (["tasks", "position", "weight"], ["tasks", "obstacles", "weight"]):
         raw = edited(OBST | {"units": "mm"}, path, 1e308)

@@ -41,6 +41,12 @@ class Table:
         self.used.add(key)
         if key not in self.data:
             if default is ...:
+                # a key nobody read that looks like this one is a typo of it: name that
+                unread = [k for k in self.data if k not in self.used | self.asked]
+                typo = difflib.get_close_matches(key, [str(k) for k in unread], n=1, cutoff=0.6)
+                if typo:
+                    hint = suggest(typo[0], [key])
+                    raise self.error(f"{self.path(cut(typo[0]))}: unknown key{hint}")
                 raise self.error(f"{self.path(key)}: missing")
             return default
         return self.data[key]
