@@ -7,6 +7,7 @@ notebook on disk carries its outputs and plots.
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import nbformat
@@ -82,14 +83,16 @@ ax[1].legend()
 plt.tight_layout()"""),
     ("md", """## A 3D replay
 
-The same file `redundancy run` writes: open `tour_out/replay.html` in a browser."""),
-    ("code", """from pathlib import Path
+The same file `redundancy run` writes, here into a new temporary folder (nothing is left in
+the working directory): open the `replay.html` printed below in a browser."""),
+    ("code", """import tempfile
+from pathlib import Path
 
 from redundancy.outputs.artifacts import replay_data
 from redundancy.outputs.replay import write_replay
 
-Path("tour_out").mkdir(exist_ok=True)
-print(write_replay("tour_out/replay.html", replay_data(result, robot, "tour")))"""),
+out = Path(tempfile.mkdtemp(prefix="redundancy-tour-"))
+print(write_replay(out / "replay.html", replay_data(result, robot, "tour")))"""),
     ("md", """## Your own loop
 
 `ctrl.step(q, t)` is one compiled call. It returns a view of the controller's buffer, which the
@@ -126,6 +129,7 @@ def main() -> None:
         from nbclient import NotebookClient
 
         with tempfile.TemporaryDirectory() as tmp:  # the replay it writes is not kept
+            os.environ["TMPDIR"] = tmp  # the kernel's tempfile.mkdtemp goes there too
             NotebookClient(nb, timeout=600, kernel_name="python3",
                            resources={"metadata": {"path": tmp}}).execute()
     nbformat.write(nb, OUT)

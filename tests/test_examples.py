@@ -49,15 +49,20 @@ def test_realtime_loop_example_runs(short, monkeypatch, capsys):
     assert "200 steps at 1000 Hz" in out
 
 
-def test_tour_notebook_runs(short):
+def test_tour_notebook_runs(short, monkeypatch, tmp_path_factory):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
+    tmp = tmp_path_factory.mktemp("tour_tmp")
+    monkeypatch.setenv("TMPDIR", str(tmp))  # the kernel's tempfile folder
     nb = nbformat.read(EXAMPLES / "tour.ipynb", as_version=4)
     nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                             resources={"metadata": {"path": str(short)}}).execute()
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.output_type == "error"]
     assert any("image/png" in o.get("data", {}) for o in outputs)  # a plot inline
+    # it leaves nothing in its working directory: the replay goes to a temporary folder
+    assert sorted(p.name for p in short.iterdir()) == [], list(short.iterdir())
+    assert len(list(tmp.glob("*/replay.html"))) == 1
 
 
 def test_mypy_passes_on_the_examples(monkeypatch):
