@@ -40,6 +40,7 @@ class Mutant:
 
 M = "tests/test_mutants.py"
 S = "tests/test_strict_inputs.py"
+E = "tests/test_exactness.py"
 MUTANTS = [
     # --- the eight gaps of issue 14, and the 'sin' form of the twin test
     Mutant("jla_upper_sign", "compiled/stages/joint_limits.py",
@@ -104,6 +105,35 @@ MUTANTS = [
            "        if prim_distance(np.r_[SPHERE, p, p, 0.0], soi_row, out) >= -tol:",
            "        if prim_distance(np.r_[SPHERE, p, p, 0.0], soi_row, out) > tol:", (S,),
            "an explicit SOI equal to its obstacle accepted"),
+    # --- the four gaps of issue 24 (tests/test_exactness.py)
+    Mutant("damper_normalisation", "compiled/stages/limits.py",
+           "    return -xi * (d - ds) / (di - ds)",
+           "    return -xi * (d - ds) / di", (E,),
+           "the damper's bound normalised by d_i instead of d_i - d_s (compiled)"),
+    Mutant("damper_normalisation_numpy", "limits/damper.py",
+           "        return -self.speed * (np.asarray(d) - self.safety) / (self.influence - "
+           "self.safety)",
+           "        return -self.speed * (np.asarray(d) - self.safety) / self.influence", (E,),
+           "the same in the Python twin"),
+    Mutant("braking_bound", "compiled/stages/limits.py",
+           "                    phi = min(phi, np.sqrt(2.0 * amax * up))",
+           "                    phi = min(phi, np.sqrt(amax * up))", (E,),
+           "braking bound sqrt(a room) instead of sqrt(2 a room)"),
+    Mutant("relaxed_slack_only", "compiled/stages/solve.py",
+           "        relax = max(relax, _relaxed(A, b, lo, hi, C, rlo, nr, x, lam, qws, lim, prm, "
+           "fws, iws, it))",
+           "        relax = _relaxed(A, b, lo, hi, C, rlo, nr, x, lam, qws, lim, prm, fws, iws, "
+           "it)",
+           (E,), "a step's relaxed value from the slack QP alone, the joints' dropped"),
+    Mutant("verify_no_euler", "verify.py",
+           "    ok = kin_ok and dobs.ok and dself.ok and euler <= TOL_EULER",
+           "    ok = kin_ok and dobs.ok and dself.ok", (E,),
+           "verify's verdict without the Euler residual"),
+    Mutant("verify_no_frames", "verify.py",
+           "    kin_ok = max_p <= TOL_KINEMATICS and max_f <= TOL_KINEMATICS and max_obs_row <= "
+           "1e-12",
+           "    kin_ok = max_p <= TOL_KINEMATICS and max_obs_row <= 1e-12", (E,),
+           "verify's verdict without the comparison of the logged frames"),
 ]  # fmt: skip
 
 
