@@ -34,6 +34,7 @@ def timed(fn, repeats: int) -> float:
 
 
 def main() -> None:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args()

@@ -27,6 +27,7 @@ import redundancy as rd  # noqa: E402
 
 
 def main() -> None:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()

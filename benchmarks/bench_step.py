@@ -125,6 +125,7 @@ def cold_start() -> dict:
 
 
 def main() -> None:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=7)

@@ -155,6 +155,7 @@ def fmt(x: float, e: bool = True) -> str:
 
 
 def main(argv=None) -> int:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), choices=list(SCENES))
     ap.add_argument("--steps", type=int, default=300)

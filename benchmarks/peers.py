@@ -529,6 +529,7 @@ def run_scene(name: str, scene: S.Scene, specs: list, args) -> dict:
 
 
 def main() -> None:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", nargs="+", default=list(S.SCENES), choices=list(S.SCENES))
     ap.add_argument("--steps", type=int, default=300, help="steps per pass (dt = 0.01 s)")

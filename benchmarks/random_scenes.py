@@ -552,6 +552,7 @@ def check_models(scene: G.Scene, mujoco_too: bool) -> dict:
 
 
 def main() -> None:
+    rd.wait_compiled()  # time the compiled kernels, never a first run's interpreted ones
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arms", nargs="+", default=list(G.ARMS))
     ap.add_argument("--scenes", type=int, default=100, help="scenes per arm")
