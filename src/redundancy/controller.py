@@ -307,7 +307,6 @@ class Controller:
         self._tab0, self._segs = self._task_table()
         self._pack(self.path.segments, obst)
         self._bind()
-        self._qlast = robot.home
         # the compiled step, or None while a first run's kernels run interpreted (warmup)
         self._kern = _step_kernel if _warmup.kernel("step", "step")[1] else None
         if _warmup.announce():  # a cold cache: compile now, visibly, not in the first step
@@ -490,7 +489,6 @@ class Controller:
             if compiled:
                 self._kern = kern
         status = kern(self._buf, self._idx, q, t)
-        self._qlast = q  # the joint tasks' errors (task_error)
         if status == 4:
             as_array(q, "q", (self.robot.n,))  # raises the one-line shape error
         if status:
@@ -735,7 +733,7 @@ class Controller:
                 if isinstance(t, PostureTask | JointTask):
                     n = self.robot.n
                     q0 = L.T_J + 6 * n
-                    e = row[q0 : q0 + n] - self._qlast
+                    e = row[L.T_J : L.T_J + n].copy()  # q_ref - q, as the step saw q
                     return e[row[q0 + n : q0 + 2 * n] > 0] if isinstance(t, JointTask) else e
                 if isinstance(t, PositionTask):
                     return row[L.T_EP : L.T_EP + 3].copy()

@@ -231,7 +231,7 @@ def solve_levels(
     given = sorted({int(getattr(tk, "priority", 0)) for tk in tasks} or {0})
     if limits is not None:
         tasks = tasks_at_period(qp_tasks(tasks, limits), dt)
-        lim_A, _, lo, hi, C, c_lo, _ = limited_problem(
+        _, _, lo, hi, C, c_lo, _ = limited_problem(
             config, tasks, damping, t, limits, dt=dt, obst=obst
         )
     else:
@@ -239,7 +239,9 @@ def solve_levels(
     levels = [[tk for tk in tasks if int(getattr(tk, "priority", 0)) == p] for p in given]
     Wv = damping.matrix(config.jacobian, getattr(damping, "length", None)
                         or config.robot.characteristic_length)  # fmt: skip
-    zero = type("NoDamping", (), {"matrix": lambda self, J, L: np.zeros((n, n))})()
+    from .damping import FixedDamping
+
+    zero = FixedDamping(0.0)  # the levels' tasks alone; W_v is added to each level below
     x = None
     S = np.zeros((n, n))
     solved = 0

@@ -185,8 +185,8 @@ T_EO = 66  # out: orientation error (3), rad
 T_EPN = 69
 T_EON = 70
 T_XR = 71  # out: the six reference rates x_r (m/s, rad/s)
-T_J = 77  # out: the six Jacobian rows (6, n); then, for joint tasks, the reference (n) and
-#            the per-joint weights (n) at T_J + 6 n
+T_J = 77  # out: the six Jacobian rows (6, n) (joint tasks: their error q_ref - q (n)); then,
+#            for joint tasks, the reference (n) and the per-joint weights (n) at T_J + 6 n
 
 
 @nb.njit(cache=True)

@@ -104,9 +104,8 @@ def step(buf, idx, q, t):
     o_ += 3 * n
     O = view2(ws[o_ : o_ + 3 * n], n, 3)
     o_ += 3 * n
-    A = view2(ws[o_ : o_ + n * n], n, n)
+    oA = o_  # A, then b: one level's (the book's step) unless the levels get their own
     o_ += n * n
-    b = ws[o_ : o_ + n]
     o_ += n
     r = ws[o_ : o_ + n]
     o_ += n
@@ -134,7 +133,6 @@ def step(buf, idx, q, t):
     o_ += L.DREC * m * no
     sdist = view2(ws[o_ : o_ + L.DREC * npair], npair, L.DREC)
     o_ += L.DREC * npair
-    oA = 16 * (n + 1) + 16 + 6 * n + 3 * n + 3 * n  # A, then b, in the scratch
     lo = ws[o_ : o_ + n]
     hi = ws[o_ + n : o_ + 2 * n]
     o_ += 2 * n
@@ -184,7 +182,7 @@ def step(buf, idx, q, t):
     # --- kinematics, main task, damping
     kinematics_into(P, axes, jtype, q, F, M, Z, O, J)
     if nlev > 1:
-        for lv in range(L.MAXLEV):
+        for lv in range(nlev):
             for i in range(n):
                 bs[lv, i] = 0.0
                 for j in range(n):
@@ -272,13 +270,13 @@ def step(buf, idx, q, t):
     if not np.isfinite(qn):
         return _fail(qd, diag, 2)
     diag[L.D_QDN] = np.sqrt(qn)
-    _residuals(J, xr, prm, nlev, tab, q, x, diag)
+    _residuals(J, xr, prm, nlev, tab, x, diag)
     diag[L.D_STATUS] = 0
     return 0
 
 
 @nb.njit(cache=True)
-def _residuals(J, xr, prm, nlev, tab, q, x, diag):
+def _residuals(J, xr, prm, nlev, tab, x, diag):
     """diag[D_RES + l]: each level's weighted rate residual of its pose and table rows."""
     res = diag[L.D_RES : L.D_RES + L.MAXLEV]
     for lv in range(L.MAXLEV):
@@ -294,7 +292,7 @@ def _residuals(J, xr, prm, nlev, tab, q, x, diag):
         for j in range(n):
             d += J[k, j] * x[j]
         res[lv] += w * d * d
-    table_residual(tab, q, x, res)
+    table_residual(tab, x, res)
     for lv in range(L.MAXLEV):
         res[lv] = np.sqrt(res[lv])
 

@@ -73,9 +73,9 @@ def as_offset(value, name: str = "offset") -> np.ndarray:
 
 def as_pose(value, name: str) -> tuple[np.ndarray, np.ndarray]:
     """(p (3,), R (3, 3)) from a 4x4 pose."""
-    T = as_offset(value, name) if np.shape(value) == (4, 4) else None
-    if T is None:
+    if np.shape(value) != (4, 4):
         raise InputError(f"{name}: must be a 4x4 pose, got shape {np.shape(value)}")
+    T = as_offset(value, name)
     return T[:3, 3].copy(), T[:3, :3].copy()
 
 
@@ -232,8 +232,8 @@ class FrameTask(FrameTarget):
         if not isinstance(self.form, str) or self.form not in FORMS:
             raise InputError(f"FrameTask.form: must be one of {tuple(FORMS)}, got {self.form!r}")
 
-    def weights(self, robot) -> np.ndarray:
-        """The six row weights (1/m^2, then 1/rad^2) on ``robot``."""
+    def weights(self) -> np.ndarray:
+        """The six row weights (1/m^2, then 1/rad^2)."""
         wo = self.orientation_weight
         if wo is None:
             wo = self.position_weight * ORIENTATION_LENGTH**2
@@ -250,4 +250,4 @@ class FrameTask(FrameTarget):
         _, _, vd, wd = self.desired(t)
         e = self.error(config, t)
         rate = np.concatenate([vd, wd]) + self.gain * e
-        return TaskTerms(self.frame_jacobian(config), rate, self.weights(config.robot))
+        return TaskTerms(self.frame_jacobian(config), rate, self.weights())

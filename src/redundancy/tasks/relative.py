@@ -23,7 +23,7 @@ from .._validate import as_scalar, describe
 from ..exceptions import InputError
 from ..reference.pose import orientation_error
 from .base import Configuration, TaskTerms, weight_vector
-from .frame import FORMS, as_offset, as_priority, frame_jacobian
+from .frame import FORMS, Bindings, as_offset, as_priority, frame_jacobian
 
 
 @dataclass(eq=False)
@@ -65,8 +65,6 @@ class RelativeFrameTask:
         )
         self.gain = as_scalar(self.gain, "RelativeFrameTask.gain", minimum=0.0)
         self.priority = as_priority(self.priority, "RelativeFrameTask.priority")
-        from .frame import Bindings
-
         self._bindings = Bindings()
 
     def set_target(self, target) -> None:

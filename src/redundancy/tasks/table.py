@@ -53,7 +53,7 @@ def pack_task(task, robot, level: int, seg0: int, dt: float) -> tuple[np.ndarray
     row[L.T_GAIN] = gain_at_period(task, dt)
     if isinstance(task, FrameTask):
         row[L.T_KIND] = L.K_FRAME
-        row[L.T_W : L.T_W + 6] = task.weights(robot)
+        row[L.T_W : L.T_W + 6] = task.weights()
         row[L.T_FORM] = FORMS[task.form]
     elif isinstance(task, PositionTask):
         row[L.T_KIND] = L.K_POS

@@ -131,9 +131,7 @@ def lower_levels(As, bs, nlev, wv, x, qp, lo, hi, C, rlo, nr, lim, prm, fws, iws
                     Cr[n + k, a] = s
                 zlo[n + k] = min(rlo[k] - lim[n + k, 6] - cx, 0.0) - EPS
                 zhi[n + k] = np.inf
-            for a in range(r):
-                gr[a] = g[a]
-            lbx = w[:r]  # eigenvalues no longer needed: unbounded z
+            lbx = w[:r]  # scratch no longer needed: z is unbounded
             ubx = Ax[:r]
             for a in range(r):
                 lbx[a] = -np.inf

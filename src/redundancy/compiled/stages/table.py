@@ -92,15 +92,16 @@ def table_rows(F, Z, O, jtype, q, tab, pathflat, t, As, bs, sc):
         A = As[lev]
         b = bs[lev]
         gain = row[L.T_GAIN]
-        if kind == L.K_JOINT:
+        if kind == L.K_JOINT:  # its error q_ref - q goes where frame tasks keep J
             qr = L.T_J + 6 * n
             for i in range(n):
+                ej = row[qr + i] - q[i]
+                row[L.T_J + i] = ej
                 w = row[qr + n + i]
                 if w == 0.0:
                     continue
-                xr = gain * (row[qr + i] - q[i])
                 A[i, i] += w
-                b[i] += w * xr
+                b[i] += w * gain * ej
             continue
         k = int(row[L.T_LINK])
         _frame(F, k, row[L.T_OFF : L.T_OFF + 16], T)
@@ -172,7 +173,7 @@ def table_rows(F, Z, O, jtype, q, tab, pathflat, t, As, bs, sc):
 
 
 @nb.njit(cache=True)
-def table_residual(tab, q, x, res):
+def table_residual(tab, x, res):
     """res[lev] += sum of w (J_r x - x_r)^2 over the rows of every task of ``tab`` at the
     joint rates ``x`` (rad/s), from what :func:`table_rows` stored."""
     n = x.shape[0]
@@ -185,7 +186,7 @@ def table_residual(tab, q, x, res):
             for i in range(n):
                 w = row[qr + n + i]
                 if w != 0.0:
-                    d = x[i] - row[L.T_GAIN] * (row[qr + i] - q[i])
+                    d = x[i] - row[L.T_GAIN] * row[L.T_J + i]
                     res[lev] += w * d * d
             continue
         for r in range(6):
