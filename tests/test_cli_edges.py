@@ -3,7 +3,9 @@ warning's unit, a subnormal dt, and Ctrl-C while the package still imports."""
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -107,3 +109,26 @@ def test_ctrl_c_while_importing_exits_130_with_one_line(tmp_path, module):
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (proc.returncode, err)
     assert "Traceback" not in err and err == "error: interrupted: SIGINT\n", err
+
+
+def test_penetration_warning_leaves_out_a_pair_kind_the_run_lacks(monkeypatch, capsys, tmp_path):
+    # a run with no obstacle has +inf as its obstacle distance: "inf mm" says nothing
+    _fake_run(monkeypatch, {"penetration": True, "min_dmin_obstacle_m": float("inf"),
+                            "min_dmin_self_m": -0.0202})
+    assert main(["run", "x.toml", "--out", str(tmp_path), "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert "(min self distance -20.2 mm)" in out and "inf" not in out, out
+
+
+def test_the_readme_minimal_scenario_runs_clean(tmp_path, capsys):
+    """The README's first scenario file: exit 0, no warning, and it reaches its waypoint."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = re.search(r"```toml\n(.*?)```", readme, re.S).group(1)
+    (tmp_path / "demo.toml").write_text(block)
+    code = main(["run", str(tmp_path / "demo.toml"), "--out", str(tmp_path / "out"), "--quiet"])
+    cap = capsys.readouterr()
+    assert code == 0, cap
+    assert "warning" not in (cap.out + cap.err).lower(), cap
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert not summary["joint_limit_passes"] and not summary["penetration"]
+    assert summary["max_ep_norm_m"] < 1e-3 and summary["max_eo_norm_rad"] < 1e-2, summary

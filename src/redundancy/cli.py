@@ -10,6 +10,7 @@ SIGTERM (143) or SIGHUP (129) stopped it (the log is kept and marked).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -76,11 +77,11 @@ def _run(args) -> int:
         )
     code = 0
     if summary["penetration"]:
-        print(
-            f"warning: the arm penetrated an obstacle or itself (min obstacle distance "
-            f"{_mm(summary['min_dmin_obstacle_m'])}, min self distance "
-            f"{_mm(summary['min_dmin_self_m'])})"
-        )
+        # Name only the pair kinds the run has: with no obstacle its distance is +inf.
+        parts = [f"min {kind} distance {_mm(summary[key])}"
+                 for kind, key in (("obstacle", "min_dmin_obstacle_m"), ("self", "min_dmin_self_m"))
+                 if summary.get(key) is not None and math.isfinite(summary[key])]
+        print(f"warning: the arm penetrated an obstacle or itself ({', '.join(parts)})")
         code = 1
     if not result.completed:
         print(f"stopped: {result.stop_reason}", file=sys.stderr)
