@@ -44,7 +44,7 @@ def _fake_run(monkeypatch, summary):
     monkeypatch.setattr(scen, "load_scenario", lambda path: SimpleNamespace(name="fake"))
     monkeypatch.setattr(art, "prepare_dir", lambda out: Path(out))
     result = SimpleNamespace(write_error=None, steps=10, completed=True, stop_reason=None)
-    monkeypatch.setattr(art, "run_logged", lambda sc, out, progress: result)
+    monkeypatch.setattr(art, "run_logged", lambda sc, out, progress, log_every: result)
     base = {"max_ep_norm_m": 1e-3, "max_eo_norm_rad": 0.0, "max_relaxed": 0.0,
             "joint_limit_passes": [], "penetration": False}
     monkeypatch.setattr(art, "write_run", lambda *a, **k: {**base, **summary})

@@ -24,6 +24,7 @@ from .exceptions import (
     LimitWarning,
     ModelError,
     RedundancyError,
+    ResourceError,
     ScenarioError,
     UnreachableError,
 )
@@ -81,6 +82,7 @@ __all__ = [
     "PositionTask",
     "PostureTask",
     "RedundancyError",
+    "ResourceError",
     "RelativeFrameTask",
     "Robot",
     "ScenarioError",

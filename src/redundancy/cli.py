@@ -39,6 +39,16 @@ def _mm(metres) -> str:
     return "n/a" if metres is None else f"{float(metres) * 1000:.1f} mm"
 
 
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return v
+
+
 def _limit_warnings(summary: dict) -> None:
     for p in summary.get("joint_limit_passes", []):
         print(
@@ -54,7 +64,7 @@ def _run(args) -> int:
 
     sc = load_scenario(args.scenario)
     out = prepare_dir(args.out)
-    result = run_logged(sc, out, progress=not args.quiet)
+    result = run_logged(sc, out, progress=not args.quiet, log_every=args.log_every)
     if result.write_error is not None:
         e = result.write_error
         _err(f"{e.filename}: {e.strerror or e}; the log is incomplete after {result.steps} steps")
@@ -150,6 +160,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--verify", action="store_true", help="then check it (redundancy verify)")
+    r.add_argument("--log-every", type=_positive_int, default=1, metavar="N",
+                   help="keep every N-th step (and the last) in log.csv (default: 1, all)")
     r.set_defaults(func=_run)
     c = sub.add_parser("verify", help="re-check a finished run with pinocchio and coal")
     c.add_argument("run_dir", help="a directory written by 'redundancy run'")

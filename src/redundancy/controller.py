@@ -38,11 +38,13 @@ from .compiled.step import (
     I_PATH,
     I_PRM,
     I_QPF,
+    I_QPFN,
     I_QPI,
     I_S,
     I_SALL,
     I_TAB,
     I_WS,
+    I_WSN,
     qp_sizes,
 )
 from .compiled.step import move_obstacle as _move_obstacle
@@ -59,6 +61,7 @@ from .limits import (
     default_limits,
 )
 from .path import Path
+from .resources import check_workspace
 from .robot import Robot
 from .tasks import (
     JointLimitTask,
@@ -373,35 +376,43 @@ class Controller:
         tab = getattr(self, "tab", self._tab0).copy()
         rcap = int(L.row_capacity(m, o, k))
         segs_all = np.vstack([segments] + self._segs) if self._segs else segments
-        parts = [
+        # WDLS never calls the QP: its scratch, dense in n + rows variables, would make
+        # memory grow with (bodies x obstacles)^2 for nothing
+        qp = self.solver == "qp"
+        nqf, nqi = (int(v) for v in qp_sizes(n, m, o, k)) if qp else (0, n)
+        nws = int(L.ws_size(n, m, o, k)) - (0 if qp else int(L.relaxed_size(n, rcap)))
+        parts = [  # an array to copy in, or the length of a scratch left zero
             ("P", robot.P),
             ("axes", robot.axes),
             ("bodies", robot.bodies),
             ("segments_all", segs_all),
             ("obst", obst),
             ("prm", getattr(self, "prm", self._prm0).copy()),
-            ("ws", np.zeros(int(L.ws_size(n, m, o, k)))),
-            ("out", np.zeros(int(L.out_size(n, m, o, k)))),
-            ("qpf", np.zeros(int(qp_sizes(n, m, o, k)[0]))),
+            ("ws", nws),
+            ("out", int(L.out_size(n, m, o, k))),
+            ("qpf", nqf),
             ("tab", tab),
-            ("hws", np.zeros(int(L.levels_size(n, rcap)))),
+            ("hws", int(L.levels_size(n, rcap))),
         ]
-        sizes = [np.asarray(a).size for _, a in parts]
-        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        sizes = [a if isinstance(a, int) else np.asarray(a).size for _, a in parts]
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        check_workspace(8 * (int(offsets[-1]) + I_LEN + 2 * k + nqi), m, o, k, self.solver)
         buf = np.zeros(int(offsets[-1]))
-        nqi = int(qp_sizes(n, m, o, k)[1])
         idx = np.zeros(I_LEN + 2 * k + nqi, dtype=np.int64)
         idx[[I_N, I_M, I_O, I_K, I_S]] = n, m, o, k, segments.shape[0]
         idx[[I_NT, I_NLEV, I_SALL]] = len(tab), self.n_levels, segs_all.shape[0]
         slots = (I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_QPF, I_TAB, I_HWS)
         for j, slot in enumerate(slots):
             idx[slot] = offsets[j]
+        idx[I_QPFN], idx[I_WSN] = nqf, nws
         idx[I_PAIRS] = I_LEN
         idx[I_LEN : I_LEN + 2 * k] = self._pairs0.ravel()
         idx[I_QPI] = I_LEN + 2 * k
         for (name, a), off, size in zip(parts, offsets[:-1], sizes, strict=True):
-            view = buf[off : off + size].reshape(np.shape(a))
-            view[...] = a
+            shape = (a,) if isinstance(a, int) else np.shape(a)
+            view = buf[off : off + size].reshape(shape)
+            if not isinstance(a, int):
+                view[...] = a
             setattr(self, name, view)
         self._buf, self._idx = buf, idx
         self.segments = self.segments_all[: segments.shape[0]]

@@ -16,6 +16,11 @@ class InputError(RedundancyError, ValueError):
     """An argument has the wrong shape, type or value (NaN, negative weight...)."""
 
 
+class ResourceError(InputError):
+    """A run would need more memory or disk than the machine has; the message gives the
+    size, the limit and what to change (:mod:`redundancy.resources`)."""
+
+
 class ModelError(RedundancyError):
     """A robot model (DH table, URDF, data file) is malformed or unsupported."""
 

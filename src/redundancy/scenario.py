@@ -21,7 +21,7 @@ from ._table import Table, read_toml
 from ._validate import cut, describe
 from .controller import Controller
 from .damping import FixedDamping, VariableDamping
-from .exceptions import InputError, RedundancyError, ScenarioError
+from .exceptions import InputError, RedundancyError, ResourceError, ScenarioError
 from .motion import Linear, Periodic, Static, Waypoints
 from .path import Path
 from .robot import Robot
@@ -212,7 +212,7 @@ def _motion(value, where: str, scale: float):
                 t.number("period", positive=True),
                 t.number("phase", 0.0),
             )
-    except ScenarioError:
+    except (ScenarioError, ResourceError):  # these name their own field
         raise
     except RedundancyError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
@@ -530,7 +530,7 @@ def build_scenario(raw: dict, base_dir=".", source: str = "") -> Scenario:
         controller = Controller(
             robot, tasks, damping, speed_limits=speed, solver=solver, limits=limits, dt=dt
         )
-    except ScenarioError:
+    except (ScenarioError, ResourceError):  # these name their own field
         raise
     except RedundancyError as exc:
         raise ScenarioError(f"{where}: {exc}") from None

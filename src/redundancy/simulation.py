@@ -362,12 +362,9 @@ class _Recorder:
         )
 
 
-def _checked(controller, q0, duration, dt, max_position_error, max_samples):
-    if not isinstance(controller, Controller):
-        raise InputError(
-            f"simulate needs a controller (redundancy.Controller), got {type(controller).__name__}"
-        )
-    q = as_array(q0, "q0", (controller.robot.n,)).copy()
+def step_count(duration: float, dt: float) -> int:
+    """Steps a run of ``duration`` s at ``dt`` s takes (the start and every dt to the end);
+    a one-line error when dt exceeds the duration or makes more than MAX_STEPS."""
     T = as_scalar(duration, "duration", positive=True)
     h = as_scalar(dt, "dt", positive=True)
     if h > T:
@@ -378,7 +375,18 @@ def _checked(controller, q0, duration, dt, max_position_error, max_samples):
             f"dt: {h:g} s makes duration / dt = {ratio:.3g} steps: more than the "
             f"{MAX_STEPS:.0e} a run may take"
         )
-    steps = int(round(ratio)) + 1
+    return int(round(ratio)) + 1
+
+
+def _checked(controller, q0, duration, dt, max_position_error, max_samples):
+    if not isinstance(controller, Controller):
+        raise InputError(
+            f"simulate needs a controller (redundancy.Controller), got {type(controller).__name__}"
+        )
+    q = as_array(q0, "q0", (controller.robot.n,)).copy()
+    T = as_scalar(duration, "duration", positive=True)
+    h = as_scalar(dt, "dt", positive=True)
+    steps = step_count(T, h)
     if max_position_error is not None:
         max_position_error = as_scalar(max_position_error, "max_position_error", positive=True)
     if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:

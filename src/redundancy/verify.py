@@ -325,7 +325,18 @@ def verify(run_dir, *, write: bool = True) -> dict:
             "(tests/test_distance.py), so those are compared by sign only"
         )
     dt = float(scene["dt"])
-    euler = float(np.max(np.abs(q[1:] - q[:-1] - dt * qd[:-1]))) if steps > 1 else 0.0
+    # Euler between rows that are consecutive steps: all of them, unless the log keeps
+    # only every N-th step (redundancy run --log-every), which leaves none to compare
+    tt = np.asarray(log["t"], float)
+    consecutive = np.abs(np.diff(tt) - dt) <= 1e-9 * np.maximum(1.0, np.abs(tt[1:]))
+    euler_pairs = int(consecutive.sum())
+    res = np.abs(q[1:] - q[:-1] - dt * qd[:-1])[consecutive]
+    euler = float(np.max(res)) if euler_pairs else 0.0
+    if steps > 1 and euler_pairs < steps - 1:
+        notes.append(
+            f"Euler checked on {euler_pairs} of {steps - 1} row pairs: the others are not "
+            "consecutive steps (a log that keeps every N-th step)"
+        )
     lower, upper = _limits(robot["lower"]), _limits(robot["upper"])
     passes = (
         joint_limit_passes(q.min(0), q.max(0), lower, upper, robot.get("joint_names", ()))
@@ -362,6 +373,7 @@ def verify(run_dir, *, write: bool = True) -> dict:
             "self": dself.report(),
         },
         "euler_max_residual_rad": euler,
+        "euler_pairs_checked": euler_pairs,
         "penetration": bool(penetration),
         "joint_limit_passes": passes,
         "speed_above_limit": speed,
@@ -393,7 +405,9 @@ def _line(run_dir: Path, r: dict) -> str:
         f"kinematics {r['kinematics']['max_position_diff_m']:.1e} m",
         f"distances obstacle {d['obstacle']['max_abs_diff_m']:.1e} m "
         f"/ self {d['self']['max_abs_diff_m']:.1e} m",
-        f"Euler {r['euler_max_residual_rad']:.1e} rad",
+        f"Euler {r['euler_max_residual_rad']:.1e} rad"
+        if r["euler_pairs_checked"] or r["steps_checked"] < 2
+        else "Euler not checked (no two logged rows are consecutive steps)",
         "penetration" if r["penetration"] else "no penetration",
     ]
     if r["joint_limit_passes"]:

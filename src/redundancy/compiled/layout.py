@@ -152,11 +152,19 @@ def ws_size(n, m, o, k):
     rates = 10 + 24 + 6 * n  # dres, vd/wd/xr/eo, spare rows
     dist = DREC * (m * o + k)  # exact distances shared by the tasks and the limits
     r = row_capacity(m, o, k)
-    nv = n + r  # the relaxed QP: q_dot and one slack per collision row
     qp = 2 * n + n + r * n + 2 * r  # box lo/hi, g, C, row lo/hi
-    qp += nv * nv + 3 * nv + r * nv + 2 * r  # the relaxed QP: H, g, lbx, ubx, C, lo, up
-    qp += (n + r) + (nv + r) + nv  # multipliers of both QPs, x of the relaxed one
+    qp += n + r  # the QP's multipliers
+    qp += relaxed_size(n, r)
     return frames + jac + solve + eig + rates + 8 * m + k + dist + qp + 8 + state_size(m, o, k)
+
+
+@nb.njit(cache=True)
+def relaxed_size(n, r):
+    """Scratch floats of the relaxed QP (q_dot and one slack per collision row), the last
+    part of ``ws_size`` before the state: H, g, lbx, ubx, C, lo, up, its multipliers and x.
+    Dense in n + r variables; WDLS mode leaves it out (:class:`redundancy.Controller`)."""
+    nv = n + r
+    return nv * nv + 3 * nv + r * nv + 2 * r + (nv + r) + nv
 
 
 @nb.njit(cache=True)

@@ -42,7 +42,9 @@ I_N, I_M, I_O, I_K, I_S = 0, 1, 2, 3, 4
 I_P, I_AXES, I_BODIES, I_PATH, I_OBST, I_PRM, I_WS, I_OUT, I_PAIRS = 5, 6, 7, 8, 9, 10, 11, 12, 13
 I_QPF, I_QPI = 14, 15
 I_TAB, I_NT, I_NLEV, I_HWS, I_SALL = 16, 17, 18, 19, 20  # task table, levels, all segments
-I_LEN = 21
+I_QPFN = 21  # the QP's float scratch length: qp_sizes' in QP mode, 0 in WDLS mode
+I_WSN = 22  # the scratch's length: ws_size's, less the relaxed QP's in WDLS mode
+I_LEN = 23
 
 
 @nb.njit(cache=True)
@@ -85,12 +87,11 @@ def step(buf, idx, q, t):
     tab = view2(buf[idx[I_TAB] : idx[I_TAB] + tw * nt], nt, tw)
     obst = view2(buf[idx[I_OBST] : idx[I_OBST] + L.OBST * no], no, L.OBST)
     prm = buf[idx[I_PRM] : idx[I_PRM] + L.P_SCALARS + L.N_BLOCKS * n]
-    ws = buf[idx[I_WS] : idx[I_WS] + L.ws_size(n, m, no, npair)]
+    ws = buf[idx[I_WS] : idx[I_WS] + idx[I_WSN]]
     out = buf[idx[I_OUT] : idx[I_OUT] + L.out_size(n, m, no, npair)]
     pairs = view2(idx[idx[I_PAIRS] : idx[I_PAIRS] + 2 * npair], npair, 2)
-    nf, ni = qp_sizes(n, m, no, npair)
-    fws = buf[idx[I_QPF] : idx[I_QPF] + nf]
-    iws = idx[idx[I_QPI] : idx[I_QPI] + ni]
+    fws = buf[idx[I_QPF] : idx[I_QPF] + idx[I_QPFN]]
+    iws = idx[idx[I_QPI] :]  # the QP's int scratch ends idx
     # --- views into the scratch (the order ws_size counts them in)
     rcap = L.row_capacity(m, no, npair)
     o_ = 0

@@ -42,14 +42,19 @@ def prepare_dir(out_dir) -> Path:
     return out
 
 
-def run_logged(scenario, out_dir, *, progress: bool = False):
-    """Simulate ``scenario`` while streaming its log to ``out_dir/log.csv``."""
-    from ..simulation import log_names
+def run_logged(scenario, out_dir, *, progress: bool = False, log_every: int = 1):
+    """Simulate ``scenario`` while streaming its log to ``out_dir/log.csv``, keeping every
+    ``log_every``-th step (and the last). A log that would not fit on the disk is refused
+    before the run starts (:func:`redundancy.resources.check_log_room`)."""
+    from ..resources import check_log_room
+    from ..simulation import log_names, step_count
 
-    writer = LogWriter(Path(out_dir) / "log.csv")
+    writer = LogWriter(Path(out_dir) / "log.csv", every=log_every)
+    names = log_names(scenario.robot.n)
+    check_log_room(out_dir, step_count(scenario.duration, scenario.dt), len(names), log_every)
     reason = "stopped before the first step"
     try:
-        writer.start(log_names(scenario.robot.n))  # the log exists (and is marked) at once
+        writer.start(names)  # the log exists (and is marked) at once
         return scenario.run(progress=progress, log=_Started(writer))
     except MemoryError:
         reason = "out of memory (MemoryError) before the first step"

@@ -52,11 +52,19 @@ class LogWriter:
     with ``# stopped: cannot write ...``; otherwise it has no end marker (incomplete).
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, every: int = 1) -> None:
+        """``every``: keep every ``every``-th step (0, every, 2 every, ...) and the last one,
+        for runs whose full log would not fit on the disk (``redundancy run --log-every``);
+        1 keeps them all."""
+        if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
+            raise InputError(f"every: must be an integer >= 1, got {every!r}")
         self.path = Path(path)
+        self.every = int(every)
         self.fd: int | None = None
         self.size = 0  # bytes of whole rows written
-        self.rows = 0
+        self.rows = 0  # rows in the file
+        self.steps = 0  # steps handed to it (rows when every == 1)
+        self._last = None  # the last step seen, when not written yet (every > 1)
         self.finished = False
         self.failed: OSError | None = None
 
@@ -98,22 +106,40 @@ class LogWriter:
         repeated after a signal never doubles a row)."""
         if self.fd is None:
             raise OSError(9, "the log is not open", str(self.path))
-        skip = 0 if first is None else max(0, self.rows - int(first))
+        skip = 0 if first is None else max(0, self.steps - int(first))
         active = list(active)[skip:]
         if not active:
             return
+        block = np.asarray(block)[skip:]
+        keep = slice(None)
+        if self.every > 1:  # the steps k with k % every == 0; the last one at finish()
+            keep = np.flatnonzero((self.steps + np.arange(len(active))) % self.every == 0)
+            last = (block[-1].copy(), active[-1], self.steps + len(active) - 1)
         with signals.deferred():
-            self._write(_row_text(np.asarray(block)[skip:], active).encode())
-            self.rows += len(active)
+            if self.every > 1:
+                if len(keep):
+                    self._write(_row_text(block[keep], [active[i] for i in keep]).encode())
+                self._last = None if last[2] % self.every == 0 else last
+            else:
+                self._write(_row_text(block, active).encode())
+            self.rows += len(active) if self.every == 1 else len(keep)
+            self.steps += len(active)
 
     def finish(self, reason: str = "") -> None:
         """End the log with its marker: complete when ``reason`` is empty, else stopped."""
         if self.fd is None:
             return
+        if self._last is not None:  # the run's last step is always in the log
+            row, tag, _ = self._last
+            with signals.deferred():
+                self._write(_row_text(row[None, :], [tag]).encode())
+                self.rows += 1
+                self._last = None
         if reason:
             line = f"{STOPPED} {_one_line(reason)}\n"
         else:
-            line = f"{COMPLETE}: {self.rows} steps\n"
+            kept = f" (every {self.every}th step logged)" if self.every > 1 else ""
+            line = f"{COMPLETE}: {self.steps} steps{kept}\n"
         self._write(line.encode())
         self.finished = True
         self.close()
@@ -141,7 +167,7 @@ def write_log(result, path: str | Path) -> Path:
         w.start(names)
         if len(result):
             w.write(block, list(result.active))
-        w.rows = getattr(result, "steps", len(result))
+        w.steps = getattr(result, "steps", len(result))
         w.finish("" if result.completed else result.stop_reason)
         with signals.deferred():
             os.replace(tmp, path)
