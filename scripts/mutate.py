@@ -168,8 +168,9 @@ def run_one(m: Mutant, timeout: float) -> tuple[str, float, str]:
     try:
         clear_numba_cache()
         env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+        # -n 0: one process, so -x stops at the first failure (addopts asks for xdist workers)
         cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "-p", "no:cacheprovider",
-               *m.tests]  # fmt: skip
+               "-n", "0", *m.tests]  # fmt: skip
         by = ""
         try:
             r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,

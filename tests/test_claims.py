@@ -15,6 +15,9 @@ import pytest
 
 from redundancy import reproduce as R
 
+# one pytest-xdist worker runs the whole module: its tests share one reproduce run
+pytestmark = pytest.mark.xdist_group("test_claims")
+
 # rows per figure; a new row must be added here (and so gets its test)
 ROWS = {
     "3.12": 4, "3.13": 4, "3.14": 3, "3.15": 3, "3.17": 4, "avoidance": 2, "panda": 4,

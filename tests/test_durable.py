@@ -44,6 +44,9 @@ if sys.argv[3] == "slow-start":
         return real(path)
     sc.load_scenario = slow
 from redundancy.cli import main
+
+# one pytest-xdist worker runs the whole module: the fault-injection children run once, together
+pytestmark = pytest.mark.xdist_group("test_durable")
 sys.exit(main(["run", sys.argv[4], "--out", sys.argv[5], "--quiet", "--no-replay"]))
 """
 

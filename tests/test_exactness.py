@@ -24,6 +24,9 @@ import redundancy as rd
 from redundancy.limits.damper import Damper
 from redundancy.reproduce import scenario_dir
 
+# one pytest-xdist worker runs the whole module: one logged run for the module
+pytestmark = pytest.mark.xdist_group("test_exactness")
+
 DT = 0.01
 
 

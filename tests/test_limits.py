@@ -237,16 +237,17 @@ def _coal_min(robot, q, ball_row):
         g = coal.Capsule(r, length) if kind == 1 else coal.Cylinder(r, length)
         return g, coal.Transform3s(z_to(u / length), 0.5 * (p0 + p1))
 
+    req = coal.DistanceRequest()
+
     def dist(a, b):
-        ga, ta = geom(a)
-        gb, tb = geom(b)
         res = coal.DistanceResult()
-        coal.distance(ga, ta, gb, tb, coal.DistanceRequest(), res)
+        coal.distance(*a, *b, req, res)
         return float(res.min_distance)
 
-    W = robot.bodies_world(q)
-    d_obs = min(dist(w, ball_row) for w in W)
-    d_self = min(dist(W[a], W[b]) for a, b in robot.self_pairs)
+    geo = [geom(w) for w in robot.bodies_world(q)]  # each body once per step, not per pair
+    ball = geom(ball_row)
+    d_obs = min(dist(g, ball) for g in geo)
+    d_self = min(dist(geo[a], geo[b]) for a, b in robot.self_pairs)
     return d_obs, d_self
 
 

@@ -33,6 +33,9 @@ from redundancy.outputs import view as view_mod
 from redundancy.outputs.replay import ReplayData, write_replay
 from redundancy.outputs.video import write_video
 
+# one pytest-xdist worker runs the whole module: one headless Chromium for the module
+pytestmark = pytest.mark.xdist_group("test_replay")
+
 # ---------------------------------------------------------------- synthetic 3-link arm
 
 L1, L2, L3 = 0.40, 0.35, 0.30  # link lengths [m]

@@ -15,12 +15,11 @@ def z_to(u: np.ndarray) -> np.ndarray:
     """The rotation about z x u taking +z to the unit vector ``u`` (a primitive's local frame,
     axis along z, as coal and MuJoCo place capsules and cylinders); a half turn about x when
     ``u`` is -z."""
-    z = np.array([0.0, 0.0, 1.0])
-    v = np.cross(z, u)
-    s = float(np.linalg.norm(v))
+    v = np.array([-u[1], u[0], 0.0])  # z x u, written out: np.cross costs ~10x for 3-vectors
+    s = float(np.hypot(u[0], u[1]))
     if s < 1e-15:
         return np.eye(3) if u[2] > 0 else np.diag([1.0, -1.0, -1.0])
-    return rotation(v / s, float(np.arctan2(s, float(z @ u))))
+    return rotation(v / s, float(np.arctan2(s, float(u[2]))))
 
 
 def _prismatic(jtype, n: int) -> np.ndarray:
