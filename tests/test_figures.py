@@ -1,17 +1,22 @@
 """The figures as drawn (matplotlib Figure objects, Agg, no pixels): every legend entry of
 ``redundancy reproduce``'s panels can be seen where curves lie on each other or on a
-reference line.
+reference line, and the sweep maps carry the axes' units (a speed in mm/s, the colour bar
+in the axes' length unit) and say what their white contour is.
 
-Figures are caught at ``plt.close`` (``plot_series`` closes each figure it saves), so these
-tests read what the saved PNGs show.
+Figures are caught at ``plt.close`` (both ``plot_series`` and the sweep report close each
+figure they save), so these tests read what the saved PNGs show.
 """
+
+import math
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import pyarrow as pa  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib.contour import ContourSet  # noqa: E402
 
 from redundancy.outputs.plots import plot_series  # noqa: E402
 
@@ -181,3 +186,101 @@ def test_every_reproduced_figure_shows_every_legend_entry(reproduced):
     assert len(found) == len(report["files"]) >= 26
     problems = {path: p for path, p in zip(report["files"], found, strict=True) if p}
     assert not problems, "\n".join(f"{k}: {m}" for k, v in problems.items() for m in v)
+
+
+# ------------------------------------------------------------------ the sweep maps
+SWEEP = """
+name = "units"
+base = "fig3_17_w1e-2"
+[grid]
+"tasks.obstacles.weight" = [1e-5, 1e-4, 1e-3, 1e-2]
+"obstacles[0].motion.velocity" = { values = [100.0, 400.0, 700.0], set = "magnitude" }
+[report]
+metrics = ["min_obstacle_distance", "max_qd_norm"]
+"""
+
+
+def _map(tmp_path, drawn):
+    """A W_c x speed map of made-up rows (m, rad/s): penetration at the small weights."""
+    from redundancy.sweep.report import plot
+    from redundancy.sweep.spec import parse_sweep
+
+    (tmp_path / "units.toml").write_text(SWEEP)
+    spec = parse_sweep(tmp_path / "units.toml")
+    ws, vs = spec.grid[0].values, spec.grid[1].values
+    rows = [(w, v) for w in ws for v in vs]
+    dist = [0.02 * math.log10(w / 1e-4) - 1e-5 * v for w, v in rows]  # m
+    table = pa.table({
+        "key": [f"k{i}" for i in range(len(rows))], "index": list(range(len(rows))),
+        "status": ["ok"] * len(rows),
+        spec.grid[0].column: [w for w, _ in rows], spec.grid[1].column: [v for _, v in rows],
+        "min_obstacle_distance": dist, "max_qd_norm": [0.1 + 1e-4 * v for _, v in rows],
+    })  # fmt: skip
+    names = plot(table, spec, tmp_path)
+    assert len(drawn) == len(names) == 2
+    return dict(zip(names, drawn, strict=True)), np.array(dist)
+
+
+def _main_and_bar(fig):
+    bar = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+    return [ax for ax in fig.axes if ax not in bar][0], bar[0]
+
+
+def test_sweep_map_axes_carry_their_units(tmp_path, drawn):
+    figs, _ = _map(tmp_path, drawn)
+    ax, _ = _main_and_bar(figs["min_obstacle_distance.png"])
+    assert ax.get_ylabel().startswith("|obstacles[0].motion.velocity|")
+    assert "mm/s" in ax.get_ylabel() and "scenario units" not in ax.get_ylabel()
+    assert "per mm²" in ax.get_xlabel()
+
+
+def test_sweep_map_colour_bar_is_in_the_axes_length_unit(tmp_path, drawn):
+    figs, dist = _map(tmp_path, drawn)
+    ax, bar = _main_and_bar(figs["min_obstacle_distance.png"])
+    assert "(mm)" in bar.get_ylabel() and "(m)" not in bar.get_ylabel()
+    (mesh,) = [c for c in ax.collections if hasattr(c, "get_array") and not
+               isinstance(c, ContourSet)]
+    z = np.asarray(mesh.get_array(), float)
+    assert np.isclose(np.nanmin(z), dist.min() * 1e3) and np.isclose(np.nanmax(z),
+                                                                      dist.max() * 1e3)
+    # a rate keeps its own unit and values
+    ax, bar = _main_and_bar(figs["max_qd_norm.png"])
+    assert "(rad/s)" in bar.get_ylabel()
+    (mesh,) = ax.collections
+    assert np.isclose(np.nanmax(np.asarray(mesh.get_array(), float)), 0.1 + 1e-4 * 700.0)
+
+
+def test_sweep_map_contour_says_what_it_is(tmp_path, drawn):
+    figs, _ = _map(tmp_path, drawn)
+    ax, _ = _main_and_bar(figs["min_obstacle_distance.png"])
+    (cs,) = [c for c in ax.collections if isinstance(c, ContourSet)]
+    assert list(cs.levels) == [0.0]
+    leg = ax.get_legend()
+    assert leg is not None
+    texts = [t.get_text() for t in leg.get_texts()]
+    entry = [i for i, t in enumerate(texts) if "contact" in t]
+    assert len(entry) == 1 and "0 mm" in texts[entry[0]], texts
+    handle = leg.legend_handles[entry[0]]
+    assert matplotlib.colors.same_color(handle.get_color(), cs.get_edgecolor()[0])
+
+
+@pytest.mark.parametrize("key, length, unit", [
+    ("obstacles[0].motion.velocity", "mm", "mm/s"),
+    ("obstacles[0].motion.velocity[1]", "m", "m/s"),
+    ("limits.obstacles.speed", "mm", "mm/s"),
+    ("limits.joint_velocity.velocity", "mm", "rad/s"),
+    ("obstacles[0].radius", "mm", "mm"),
+    ("obstacles[0].center[2]", "m", "m"),
+    ("tasks.obstacles.weight", "mm", "per mm²"),
+    ("tasks.orientation.weight", "mm", "per rad²"),
+    ("tasks.position.gain", "mm", "1/s"),
+    ("limits.joint_position.margin", "mm", "rad"),
+    ("tasks.self_collision.margin", "mm", "mm"),
+    ("dt", "mm", "s"),
+    ("initial.q_deg", "mm", "deg"),
+])  # fmt: skip
+def test_a_swept_field_unit_follows_from_its_key(key, length, unit):
+    from redundancy.sweep.report import key_unit
+    from redundancy.sweep.spec import parse_key
+
+    assert key_unit(parse_key(key, "test"), length) == unit

@@ -1,7 +1,9 @@
 """A sweep's outputs: ``runs.parquet`` (one row per run), ``summary.md`` and PNG plots of
 chosen metrics over one or two swept axes, with the book's points marked.
 
-Swept values are in the base scenario's units; metrics are SI (m, rad, rad/s, s).
+Swept values are in the base scenario's units; metrics are SI (m, rad, rad/s, s) in the
+table and summary, and the plots draw length metrics in the base scenario's length unit, the
+unit of the swept axes (mm for a ``units = "mm"`` file).
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..scenario import UNITS
 from .spec import METRICS, SweepSpec, base_value
 
 UNIT = {
@@ -67,13 +70,70 @@ def _book_points(spec: SweepSpec) -> dict[str, list[float]]:
     return pts
 
 
-def _label(col: str, spec: SweepSpec) -> str:
+# the unit of a scenario field, by the names in its key (docs/scenarios.md, "Units")
+_LENGTHS = {"center", "p0", "p1", "radius", "soi_margin", "position", "offset", "points",
+            "amplitude", "safety", "influence", "margin", "length", "max_position_error"}
+_ANGLES = {"q", "lower", "upper", "reference", "values", "buffer", "zone", "phase"}
+_TIMES = {"dt", "duration", "time", "times", "t_start", "t_stop", "period"}
+_PER_LENGTH = {"position", "obstacles", "self_collision"}  # tasks weighted per length²
+
+
+def key_unit(tokens: list, length: str = "m") -> str | None:
+    """The unit of the scenario field a sweep key names (``tokens`` from
+    :func:`~redundancy.sweep.spec.parse_key`) in a file whose lengths are in ``length``:
+    lengths ``length``, a velocity or speed ``length``/s (joint speeds rad/s), times s,
+    angles rad (deg for ``*_deg`` keys), gains 1/s, position/obstacle/self-collision
+    weights per ``length``², the other weights and W_v per rad². None when unknown."""
+    names = [t for t in tokens if isinstance(t, str)]
+    if not names:
+        return None
+    last, parent, top = names[-1], (names[-2] if len(names) > 1 else ""), names[0]
+    if last.endswith("_deg"):
+        return "deg"
+    if parent == "joint_velocity":
+        return "rad/s"
+    if parent == "joint_acceleration":
+        return "rad/s²"
+    if parent == "joint_position":
+        return "rad" if last in _ANGLES | {"margin"} else None
+    if last in ("velocity", "speed"):
+        return f"{length}/s"
+    if last in _TIMES:
+        return "s"
+    if last == "weight" and top == "tasks":
+        return f"per {length}²" if parent in _PER_LENGTH else "per rad²"
+    if last == "gain" and top == "tasks":
+        return "1/s"
+    if top == "damping":
+        return ({"value": "per rad²", "minimum": "per rad²", "maximum": "per rad²",
+                 "length": length}).get(last)
+    if last in _LENGTHS:
+        return length
+    if last in _ANGLES:
+        return "rad"
+    return None
+
+
+def _label(axis, spec: SweepSpec) -> str:
+    """An axis label: the swept column and its unit (in the base scenario's units)."""
     units = spec.base.get("units", "m")
-    return f"{col}  (scenario units: {units})"
+    u = key_unit(axis.tokens, units)
+    return f"{axis.column} ({u})" if u else f"{axis.column}  (scenario units: {units})"
 
 
-def _metric_label(m: str) -> str:
-    return f"{m} ({UNIT[m]})" if m in UNIT else m
+def _metric_scale(m: str, spec: SweepSpec) -> tuple[float, str | None]:
+    """(factor, unit) a metric is drawn in: lengths in the base scenario's length unit (the
+    swept axes'), everything else as stored (SI)."""
+    unit = UNIT.get(m)
+    if unit == "m":
+        length = spec.base.get("units", "m")
+        return 1.0 / UNITS[length], length
+    return 1.0, unit
+
+
+def _metric_label(m: str, unit: str | None = None) -> str:
+    unit = unit or UNIT.get(m)
+    return f"{m} ({unit})" if unit else m
 
 
 def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
@@ -81,7 +141,12 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.patheffects as pe
     import matplotlib.pyplot as plt
+
+    # the zero-distance contour: white, outlined in black so that it shows on light cells
+    # and in the legend
+    outline = [pe.withStroke(linewidth=3.5, foreground="k")]
 
     def numeric(vals):
         return all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals)
@@ -98,7 +163,8 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
     files = []
     for m in spec.metrics:
         how = METRICS[m]
-        z_all = _col(table, m).astype(float)
+        scale, unit = _metric_scale(m, spec)
+        z_all = _col(table, m).astype(float) * scale
         fig, ax = plt.subplots(figsize=(7, 5))
         if len(axes) == 2:
             ax_x, ax_y = axes
@@ -109,20 +175,29 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
                 for j, x in enumerate(xs):
                     sel = ok & (cx == x) & (cy == y)
                     Z[i, j] = _aggregate(z_all[sel], how)
-            mesh = ax.pcolormesh(_edges(xs, ax_x.log), _edges(ys, ax_y.log), Z, shading="flat")
-            fig.colorbar(mesh, ax=ax, label=f"{_metric_label(m)}, {how} per cell")
+            ex, ey = _edges(xs, ax_x.log), _edges(ys, ax_y.log)
+            mesh = ax.pcolormesh(ex, ey, Z, shading="flat")
+            fig.colorbar(mesh, ax=ax, label=f"{_metric_label(m, unit)}, {how} per cell")
             if m.endswith("distance") and np.nanmin(Z) < 0 < np.nanmax(Z):
-                ax.contour(xs, ys, Z, levels=[0.0], colors="w", linewidths=1.5)
+                # distance 0: the arm touches (negative: penetration depth)
+                ax.contour(xs, ys, Z, levels=[0.0], colors="w", linewidths=1.5,
+                           path_effects=outline)
+                ax.plot([], [], color="w", lw=1.5, path_effects=outline,
+                        label=f"{m} = 0 {unit}: contact (below 0: penetration)")
             bx = [x for x in book[ax_x.column] if min(xs) <= x <= max(xs)]
             by = [y for y in book[ax_y.column] if min(ys) <= y <= max(ys)]
             pts = [(x, y) for x in bx for y in by]
             if pts:
                 px, py = zip(*pts, strict=True)
                 ax.plot(px, py, "*", ms=14, mfc="w", mec="k", label="book")
-                ax.legend(loc="upper right")
-            ax.set_ylabel(_label(ax_y.column, spec))
+            if ax.get_legend_handles_labels()[0]:  # under the map: it hides no cell
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+                          fontsize=8, facecolor="0.8", framealpha=1.0)
+            ax.set_ylabel(_label(ax_y, spec))
             if ax_y.log:
                 ax.set_yscale("log")
+            ax.set_xlim(ex[0], ex[-1])  # whole edge cells (the contour would crop them)
+            ax.set_ylim(ey[0], ey[-1])
         else:
             (ax_x,) = axes
             xs = sorted(set(ax_x.values))
@@ -134,10 +209,10 @@ def plot(table, spec: SweepSpec, out_dir: Path) -> list[str]:
                 ax.axvline(x, color="k", ls=":", lw=1)
             if bx:
                 ax.plot([], [], "k:", label="book")
-            ax.set_ylabel(_metric_label(m))
+            ax.set_ylabel(_metric_label(m, unit))
             ax.grid(True, alpha=0.3)
             ax.legend()
-        ax.set_xlabel(_label(ax_x.column, spec))
+        ax.set_xlabel(_label(ax_x, spec))
         if ax_x.log:
             ax.set_xscale("log")
         ax.set_title(f"{spec.title}: {m}", fontsize=10)
@@ -156,11 +231,12 @@ def _scatter(table, spec: SweepSpec, axis, out_dir: Path, plt) -> list[str]:
     files = []
     for m in spec.metrics:
         fig, ax = plt.subplots(figsize=(7, 5))
-        ax.plot(x[ok], _col(table, m).astype(float)[ok], ".", alpha=0.6)
+        scale, unit = _metric_scale(m, spec)
+        ax.plot(x[ok], _col(table, m).astype(float)[ok] * scale, ".", alpha=0.6)
         for b in _book_points(spec).get(axis.column, []):
             ax.axvline(b, color="k", ls=":", lw=1)
-        ax.set_xlabel(_label(axis.column, spec))
-        ax.set_ylabel(_metric_label(m))
+        ax.set_xlabel(_label(axis, spec))
+        ax.set_ylabel(_metric_label(m, unit))
         if axis.log:
             ax.set_xscale("log")
         ax.grid(True, alpha=0.3)
