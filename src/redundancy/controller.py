@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._validate import as_array, as_index, as_scalar
 from .compiled import layout as L
@@ -49,7 +50,7 @@ from .compiled.step import move_obstacle as _move_obstacle
 from .compiled.step import step as _step_kernel
 from .damping import FixedDamping, VariableDamping
 from .exceptions import DivergenceError, InputError, UnreachableError
-from .geometry import from_packed
+from .geometry import Primitive, from_packed
 from .limits import (
     JointAccelerationLimit,
     JointPositionLimit,
@@ -465,7 +466,7 @@ class Controller:
         return obstacles
 
     # ------------------------------------------------------------------ stepping
-    def step(self, q, t: float = 0.0) -> np.ndarray:
+    def step(self, q: ArrayLike, t: float = 0.0) -> NDArray[np.float64]:
         """Joint rates q_dot (rad/s) at joint angles ``q`` (rad) and time ``t`` (s).
 
         The result is a view into the controller's buffer, overwritten by the next step.
@@ -581,11 +582,19 @@ class Controller:
         self.path = path
         self._pack(np.ascontiguousarray(path.segments), self.obst.copy())
 
-    def set_target(self, position, rotation) -> None:
+    def set_target(self, position: ArrayLike, rotation: ArrayLike) -> None:
         """Hold a fixed pose (m; 3x3 rotation), e.g. for servoing from a planner."""
         self.set_path(Path.hold(position, rotation))
 
-    def set_obstacle(self, k: int, *, shape=None, soi=None, velocity=None, enabled=None) -> None:
+    def set_obstacle(
+        self,
+        k: int,
+        *,
+        shape: Primitive | ArrayLike | None = None,
+        soi: Primitive | ArrayLike | None = None,
+        velocity: ArrayLike | None = None,
+        enabled: bool | None = None,
+    ) -> None:
         """Update obstacle ``k`` between steps, e.g. from a sensor: its packed world primitive
         ``shape`` (8,) (m), its ``soi`` (8,), ``velocity`` (3,) (m/s), ``enabled``."""
         k = as_index(k, "obstacle index", 0, self.obst.shape[0] - 1)
@@ -609,10 +618,11 @@ class Controller:
         if enabled is not None:
             row[L.O_ON] = 1.0 if enabled else 0.0
 
-    def move_obstacle(self, k: int, position, velocity) -> None:
+    def move_obstacle(self, k: int, position: ArrayLike, velocity: ArrayLike) -> None:
         """Fast sensor update (about 0.5 us): translate obstacle ``k`` and its SOI so that its
         centre (sphere) or first axis point (capsule, cylinder) is at ``position`` (m), and
-        set its ``velocity`` (m/s). Both must be float64 arrays of shape (3,)."""
+        set its ``velocity`` (m/s). Float64 arrays of shape (3,) are used as they are (the fast
+        path); anything else is checked and converted first."""
         p, v = position, velocity
         if p.__class__ is not np.ndarray or p.dtype is not _F64 or p.ndim != 1:
             p = as_array(position, "position", (3,))

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import as_array, as_scalar
 from .exceptions import InputError
@@ -29,7 +30,7 @@ from .exceptions import InputError
 class FixedDamping:
     """W_v = diag(value): scalar or (n,), >= 0 (0 gives the undamped solution)."""
 
-    value: object = 1.0
+    value: ArrayLike = 1.0
 
     def __post_init__(self) -> None:
         v = as_array(self.value, "damping value")

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import as_array, as_scalar
 from .exceptions import InputError
@@ -25,7 +26,10 @@ class Static:
         return np.zeros(3)
 
 
-@dataclass(frozen=True, eq=False)
+# init=False on the moving ones: the __init__ written out takes array-likes (a generated one
+# would be typed by the fields, which hold the converted float64 arrays) and does what the
+# generated one did
+@dataclass(frozen=True, eq=False, init=False)
 class Linear:
     """Straight line at constant ``velocity`` (m/s) from ``t_start`` to ``t_stop`` (s);
     at rest before and after."""
@@ -33,6 +37,14 @@ class Linear:
     velocity_mps: np.ndarray
     t_start: float = 0.0
     t_stop: float = np.inf
+
+    def __init__(
+        self, velocity_mps: ArrayLike, t_start: float = 0.0, t_stop: float = np.inf
+    ) -> None:
+        object.__setattr__(self, "velocity_mps", velocity_mps)
+        object.__setattr__(self, "t_start", t_start)
+        object.__setattr__(self, "t_stop", t_stop)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "velocity_mps", as_array(self.velocity_mps, "velocity", (3,)))
@@ -51,12 +63,17 @@ class Linear:
         return self.velocity_mps.copy() if self.t_start <= t < self.t_stop else np.zeros(3)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Waypoints:
     """Piecewise-linear through ``points`` (k, 3) offsets (m) reached at ``times`` (s)."""
 
     times: np.ndarray
     points: np.ndarray
+
+    def __init__(self, times: ArrayLike, points: ArrayLike) -> None:
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "points", points)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         ts = as_array(self.times, "waypoint times", (None,))
@@ -80,13 +97,19 @@ class Waypoints:
         return (self.points[k + 1] - self.points[k]) / (self.times[k + 1] - self.times[k])
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Periodic:
     """offset(t) = amplitude sin(2 pi t / period + phase): amplitude (3,) m, period s."""
 
     amplitude: np.ndarray
     period: float
     phase: float = 0.0
+
+    def __init__(self, amplitude: ArrayLike, period: float, phase: float = 0.0) -> None:
+        object.__setattr__(self, "amplitude", amplitude)
+        object.__setattr__(self, "period", period)
+        object.__setattr__(self, "phase", phase)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", as_array(self.amplitude, "amplitude", (3,)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import as_array, as_rotation, as_scalar, describe
 from .exceptions import InputError
@@ -28,14 +29,16 @@ class Path:
     segments: np.ndarray
 
     @classmethod
-    def hold(cls, position, rotation) -> Path:
+    def hold(cls, position: ArrayLike, rotation: ArrayLike) -> Path:
         """Hold one pose forever (for servoing or the moving-obstacle runs)."""
         p = as_array(position, "position", (3,))
         R = as_rotation(rotation, "rotation")
         return cls(rpose.segment_row(0.0, 0.0, p, R, p, R)[None, :])
 
     @classmethod
-    def waypoints(cls, times, positions, rotations, mode: str = "linear") -> Path:
+    def waypoints(
+        cls, times: ArrayLike, positions: ArrayLike, rotations: ArrayLike, mode: str = "linear"
+    ) -> Path:
         """Interpolate through poses reached at ``times`` (s, increasing from the first)."""
         if not isinstance(mode, str) or mode not in MODES:
             raise InputError(f"path mode: must be one of {MODES}, got {describe(mode)}")
@@ -55,7 +58,15 @@ class Path:
         return cls(np.array(rows))
 
     @classmethod
-    def linear(cls, p0, R0, p1, R1, duration: float, mode: str = "linear") -> Path:
+    def linear(
+        cls,
+        p0: ArrayLike,
+        R0: ArrayLike,
+        p1: ArrayLike,
+        R1: ArrayLike,
+        duration: float,
+        mode: str = "linear",
+    ) -> Path:
         """From pose (p0, R0) at t = 0 to (p1, R1) at t = ``duration`` (s)."""
         T = as_scalar(duration, "duration", positive=True)
         return cls.waypoints([0.0, T], [p0, p1], [R0, R1], mode)

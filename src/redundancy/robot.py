@@ -7,12 +7,13 @@ Jacobians are computed by the compiled kernels in :mod:`redundancy.compiled.kine
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, fields
 from os import PathLike
 from typing import IO, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._validate import as_array, as_index, cut, describe, holds_bool
 from .compiled import warmup as _warmup
@@ -20,7 +21,9 @@ from .exceptions import InputError, ModelError
 from .model.dh import dh_chain
 
 
-@dataclass(frozen=True, eq=False)
+# init=False: the __init__ written out takes array-likes (a generated one would be typed by
+# the fields, which hold the checked float64 arrays); it does what the generated one did
+@dataclass(frozen=True, eq=False, init=False)
 class Robot:
     """A serial revolute arm.
 
@@ -65,6 +68,32 @@ class Robot:
     body_links: tuple[str, ...] = ()
     pair_report: tuple[tuple[tuple[int, int], str], ...] = ()
     named_frames: dict = field(default_factory=dict)
+
+    def __init__(
+        self,
+        name: str,
+        P: ArrayLike,
+        axes: ArrayLike,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        velocity: ArrayLike,
+        home: ArrayLike,
+        bodies: ArrayLike = (),  # () as the field's default: no bodies, (0, 9)
+        self_pairs: ArrayLike = (),  # no pairs, (0, 2)
+        characteristic_length: float = 0.0,
+        joint_names: tuple[str, ...] = (),
+        description: str = "",
+        joint_types: tuple[str, ...] = (),
+        body_links: tuple[str, ...] = (),
+        pair_report: tuple[tuple[tuple[int, int], str], ...] = (),
+        named_frames: dict | None = None,  # None: {}
+    ) -> None:
+        given = locals()  # each field from the parameter of its name
+        for f in fields(self):
+            object.__setattr__(self, f.name, given[f.name])
+        if named_frames is None:
+            object.__setattr__(self, "named_frames", {})
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         for nm in ("P", "axes", "lower", "upper", "velocity", "home", "bodies"):
@@ -153,20 +182,20 @@ class Robot:
     @classmethod
     def from_dh(
         cls,
-        a,
-        alpha,
-        d,
-        offset=None,
+        a: ArrayLike,
+        alpha: ArrayLike,
+        d: ArrayLike,
+        offset: ArrayLike | None = None,
         *,
         convention: str = "standard",
-        lower=None,
-        upper=None,
-        velocity=None,
-        home=None,
-        base=None,
-        tip=None,
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+        velocity: ArrayLike | None = None,
+        home: ArrayLike | None = None,
+        base: ArrayLike | None = None,
+        tip: ArrayLike | None = None,
         name: str = "dh-arm",
-        **kwargs,
+        **kwargs: Any,
     ) -> Robot:
         """Build an arm from a revolute DH table (metres, radians).
 
@@ -209,7 +238,7 @@ class Robot:
         *,
         srdf: str | PathLike[str] | IO[str] | IO[bytes] | None = None,
         self_pairs: Mapping[str, Sequence[Sequence[str]]] | None = None,
-        home: str | Sequence[float] | np.ndarray | None = None,
+        home: str | ArrayLike | None = None,
         name: str | None = None,
     ) -> Robot:
         """Build an arm from the serial chain ``base_link`` -> ``tip_link`` of a URDF given
@@ -228,10 +257,10 @@ class Robot:
         """Number of joints."""
         return self.axes.shape[0]
 
-    def _q(self, q) -> np.ndarray:
+    def _q(self, q: ArrayLike) -> np.ndarray:
         return as_array(q, "q", (self.n,))
 
-    def frames(self, q) -> np.ndarray:
+    def frames(self, q: ArrayLike) -> NDArray[np.float64]:
         """World frames {1}..{n+1} at ``q`` (rad): array (n+1, 4, 4), metres.
 
         ``frames(q)[i-1]`` is the book's frame {i}: its origin is p_i and joint i turns
@@ -244,7 +273,7 @@ class Robot:
         )  # fmt: skip
         return F
 
-    def fk(self, q) -> np.ndarray:
+    def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """End-effector pose (4, 4) at ``q`` (rad), world frame, metres."""
         return self.frames(q)[-1]
 
@@ -259,13 +288,13 @@ class Robot:
         )  # fmt: skip
         return F, Z, O, J
 
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]:
         """Geometric Jacobian (6, n) at ``q``: rows linear velocity (m/s) of the
         end-effector origin, then angular velocity (rad/s), both in the world frame
         (eqs. 3.3.3 and 3.3.5)."""
         return self._kinematics(self._q(q))[3]
 
-    def link_frame(self, link, name: str = "link") -> tuple[int, np.ndarray]:
+    def link_frame(self, link: int | str, name: str = "link") -> tuple[int, np.ndarray]:
         """(k, T): the frame of ``link`` is ``frames(q)[k] @ T`` (4x4, m).
 
         ``link`` is an index k into ``frames(q)`` (0 the base, n the end effector), the name
@@ -290,7 +319,7 @@ class Robot:
             )
         return int(link), np.eye(4)
 
-    def point_jacobian(self, q, link: int, point) -> np.ndarray:
+    def point_jacobian(self, q: ArrayLike, link: int, point: ArrayLike) -> NDArray[np.float64]:
         """Linear Jacobian (3, n) of a world ``point`` (m) fixed to ``link`` (0 = base):
         columns beyond the link are zero (eqs. 3.3.13-3.3.14)."""
         q = self._q(q)
@@ -305,7 +334,7 @@ class Robot:
         )  # fmt: skip
         return Jp
 
-    def bodies_world(self, q) -> np.ndarray:
+    def bodies_world(self, q: ArrayLike) -> NDArray[np.float64]:
         """The collision bodies at ``q`` as world-frame packed rows (m, 8):
         ``[kind, x0, y0, z0, x1, y1, z1, radius]`` (m)."""
         F = self.frames(q)
@@ -318,7 +347,9 @@ class Robot:
             out[j, 7] = row[8]
         return out
 
-    def with_self_pairs(self, add=(), drop=()) -> Robot:
+    def with_self_pairs(
+        self, add: Iterable[ArrayLike] = (), drop: Iterable[ArrayLike] = ()
+    ) -> Robot:
         """A copy with self-collision pairs (body indices) added and/or dropped."""
         from dataclasses import replace
 
@@ -336,7 +367,7 @@ class Robot:
         arr = np.array(sorted(set(pairs)), dtype=np.int64).reshape(-1, 2)
         return replace(self, self_pairs=arr)
 
-    def within_limits(self, q, tol: float = 0.0) -> bool:
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """True when every joint of ``q`` is inside its limits (rad)."""
         q = self._q(q)
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))

@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validate import as_array, as_scalar
 from .compiled import layout as L
@@ -388,7 +389,7 @@ def _checked(controller, q0, duration, dt, max_position_error, max_samples):
 
 def simulate(
     controller: Controller,
-    q0,
+    q0: ArrayLike,
     duration: float,
     dt: float = 0.01,
     *,

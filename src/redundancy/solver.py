@@ -9,6 +9,7 @@ same math in one compiled call.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .exceptions import DivergenceError
 from .tasks.base import Configuration, TaskTerms
@@ -58,10 +59,10 @@ def solve_limited(
     limits,
     *,
     dt: float = 0.01,
-    qd_prev=None,
-    obst=None,
+    qd_prev: ArrayLike | None = None,
+    obst: np.ndarray | None = None,
     rho: float = 1e4,
-    predicted=None,
+    predicted: np.ndarray | None = None,
 ):
     """Plain-numpy reference of the QP mode (``Controller(..., solver="qp")``): the WDLS
     objective 1/2 q_dot^T A q_dot - b^T q_dot under the hard ``limits``, solved with daqp
@@ -213,7 +214,7 @@ def solve_levels(
     *,
     limits=None,
     dt: float = 0.01,
-    obst=None,
+    obst: np.ndarray | None = None,
     tol: float = 1e-9,
 ):
     """Plain-numpy reference of the strict priorities (``priority=`` on the tasks): the

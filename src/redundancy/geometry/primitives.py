@@ -13,10 +13,12 @@ avoidance distance is measured to the SOI, collisions to the obstacle itself.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_array, as_rotation, as_scalar
 from ..compiled.distance import CAPSULE, CYLINDER, ROW_SIZE, SPHERE
@@ -36,13 +38,13 @@ __all__ = [
 ]
 
 
-def _point(value, name: str) -> np.ndarray:
+def _point(value: ArrayLike, name: str) -> np.ndarray:
     p = np.array(as_array(value, name, (3,)), dtype=np.float64)  # own copy
     p.flags.writeable = False
     return p
 
 
-def _rigid(T) -> tuple[np.ndarray, np.ndarray]:
+def _rigid(T: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Rotation and translation (m) of a 4x4 homogeneous rigid transform."""
     T = as_array(T, "T", (4, 4))
     if np.max(np.abs(T[3] - (0.0, 0.0, 0.0, 1.0))) > 1e-9:
@@ -76,7 +78,9 @@ class _Shape:
         object.__setattr__(self, "_row", row)
 
 
-@dataclass(frozen=True, eq=False)
+# init=False: the __init__ written out takes array-likes (a generated one would be typed by
+# the fields, which hold the converted float64 arrays); it does what the generated one did
+@dataclass(frozen=True, eq=False, init=False)
 class Sphere(_Shape):
     """Ball of centre ``center`` (m, world) and radius ``radius`` (m, >= 0)."""
 
@@ -85,12 +89,17 @@ class Sphere(_Shape):
     _row: np.ndarray = field(init=False, repr=False)
     kind: ClassVar[int] = SPHERE
 
+    def __init__(self, center: ArrayLike, radius: float) -> None:
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "radius", radius)
+        self.__post_init__()
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _point(self.center, "Sphere.center"))
         object.__setattr__(self, "radius", as_scalar(self.radius, "Sphere.radius", minimum=0.0))
         self._set_row(self.center, self.center, self.radius)
 
-    def transformed(self, T) -> Sphere:
+    def transformed(self, T: ArrayLike) -> Sphere:
         """This sphere moved by the 4x4 rigid transform ``T`` (translation in m)."""
         R, t = _rigid(T)
         return Sphere(R @ self.center + t, self.radius)
@@ -101,7 +110,7 @@ class Sphere(_Shape):
         return Sphere(self.center, self.radius + m)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below, as Sphere's
 class Capsule(_Shape):
     """Segment ``p0``-``p1`` (m, world) swept by a ball of radius ``radius`` (m, >= 0)."""
 
@@ -111,13 +120,19 @@ class Capsule(_Shape):
     _row: np.ndarray = field(init=False, repr=False)
     kind: ClassVar[int] = CAPSULE
 
+    def __init__(self, p0: ArrayLike, p1: ArrayLike, radius: float) -> None:
+        object.__setattr__(self, "p0", p0)
+        object.__setattr__(self, "p1", p1)
+        object.__setattr__(self, "radius", radius)
+        self.__post_init__()
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "p0", _point(self.p0, "Capsule.p0"))
         object.__setattr__(self, "p1", _point(self.p1, "Capsule.p1"))
         object.__setattr__(self, "radius", as_scalar(self.radius, "Capsule.radius", minimum=0.0))
         self._set_row(self.p0, self.p1, self.radius)
 
-    def transformed(self, T) -> Capsule:
+    def transformed(self, T: ArrayLike) -> Capsule:
         """This capsule moved by the 4x4 rigid transform ``T`` (translation in m)."""
         R, t = _rigid(T)
         return Capsule(R @ self.p0 + t, R @ self.p1 + t, self.radius)
@@ -128,7 +143,7 @@ class Capsule(_Shape):
         return Capsule(self.p0, self.p1, self.radius + m)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)  # __init__ below, as Sphere's
 class Cylinder(_Shape):
     """Solid flat-ended cylinder, axis ``p0`` -> ``p1`` (m, world), radius ``radius`` (m).
 
@@ -140,6 +155,12 @@ class Cylinder(_Shape):
     radius: float
     _row: np.ndarray = field(init=False, repr=False)
     kind: ClassVar[int] = CYLINDER
+
+    def __init__(self, p0: ArrayLike, p1: ArrayLike, radius: float) -> None:
+        object.__setattr__(self, "p0", p0)
+        object.__setattr__(self, "p1", p1)
+        object.__setattr__(self, "radius", radius)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "p0", _point(self.p0, "Cylinder.p0"))
@@ -154,7 +175,7 @@ class Cylinder(_Shape):
         n = float(np.sqrt(e @ e))
         return e / n if n > 0.0 else np.array([0.0, 0.0, 1.0])
 
-    def transformed(self, T) -> Cylinder:
+    def transformed(self, T: ArrayLike) -> Cylinder:
         """This cylinder moved by the 4x4 rigid transform ``T`` (translation in m).
 
         A zero-length cylinder (disc) keeps its world +z normal: it has no axis to rotate.
@@ -212,7 +233,7 @@ def _encloses(soi: _Shape, shape: _Shape) -> bool:
 _BY_KIND = {SPHERE: Sphere, CAPSULE: Capsule, CYLINDER: Cylinder}
 
 
-def from_packed(row) -> Primitive:
+def from_packed(row: ArrayLike) -> Primitive:
     """The primitive of a packed row ``[kind, x0, y0, z0, x1, y1, z1, radius]`` (m).
 
     Inverse of ``.packed()``; a sphere's second point is ignored.
@@ -226,7 +247,7 @@ def from_packed(row) -> Primitive:
     return _BY_KIND[int(kind)](r[1:4], r[4:7], r[7])
 
 
-def pack(shapes) -> np.ndarray:
+def pack(shapes: Iterable[Primitive]) -> np.ndarray:
     """Packed rows, float64 (m, 8), of a sequence of primitives (for the batch kernels)."""
     if isinstance(shapes, str | _Shape) or not hasattr(shapes, "__iter__"):
         raise InputError(f"shapes: must be a sequence of primitives, got {type(shapes).__name__}")
@@ -277,7 +298,7 @@ class Obstacle:
             return self.soi_shape
         return self.shape.inflated(self.soi_margin)
 
-    def transformed(self, T) -> Obstacle:
+    def transformed(self, T: ArrayLike) -> Obstacle:
         """The obstacle (and an explicit SOI) moved by the 4x4 rigid transform ``T``."""
         soi = None if self.soi_shape is None else self.soi_shape.transformed(T)
         return Obstacle(self.shape.transformed(T), self.soi_margin, soi)

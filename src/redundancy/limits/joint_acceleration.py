@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import InputError
 from ._vectors import joint_vector
@@ -20,7 +21,7 @@ class JointAccelerationLimit:
     """|q_dot_i - q_dot_prev,i| <= acceleration_i dt (rad/s^2); None takes the robot's
     ``acceleration`` or, where it has none, DEFAULT_ACCELERATION_FACTOR * velocity."""
 
-    acceleration: object = None
+    acceleration: ArrayLike | None = None
 
     def resolve(self, robot) -> np.ndarray:
         a = self.acceleration

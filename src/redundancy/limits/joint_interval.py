@@ -15,7 +15,15 @@ from __future__ import annotations
 import numpy as np
 
 
-def joint_interval(q, qd_prev, dt, position=None, velocity=None, acceleration=None, robot=None):
+def joint_interval(
+    q: np.ndarray,
+    qd_prev: np.ndarray,
+    dt: float,
+    position: tuple | None = None,
+    velocity: np.ndarray | None = None,
+    acceleration: np.ndarray | None = None,
+    robot: object = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Plain-numpy reference of the compiled joint interval: (lo, hi, relaxation) (n,) each,
     from the resolved limits (``position`` = (lower, upper, margin, form, gain, zone),
     ``velocity`` (n,), ``acceleration`` (n,); None for a limit that is off)."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_scalar
 from ..exceptions import InputError
@@ -40,9 +41,9 @@ class JointPositionLimit:
         zone: damper form: width of the zone of influence (rad), > 0.
     """
 
-    lower: object = None
-    upper: object = None
-    margin: object = 0.0
+    lower: ArrayLike | None = None
+    upper: ArrayLike | None = None
+    margin: ArrayLike = 0.0
     form: str = "step"
     gain: float = 0.95
     zone: float = 0.2

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import InputError
 from ._vectors import joint_vector
@@ -14,7 +15,7 @@ from ._vectors import joint_vector
 class JointVelocityLimit:
     """|q_dot_i| <= velocity_i (rad/s, or m/s if prismatic); None takes ``robot.velocity``."""
 
-    velocity: object = None
+    velocity: ArrayLike | None = None
 
     def resolve(self, robot) -> np.ndarray:
         v = robot.velocity if self.velocity is None else self.velocity

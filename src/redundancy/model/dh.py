@@ -15,6 +15,7 @@ Lengths in metres, angles in radians.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import holds_bool
 from ..exceptions import ModelError
@@ -41,7 +42,7 @@ def trans(x: float, y: float, z: float) -> np.ndarray:
     return t
 
 
-def _transform(value, name: str) -> np.ndarray:
+def _transform(value: ArrayLike, name: str) -> np.ndarray:
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError):
@@ -59,14 +60,14 @@ def _transform(value, name: str) -> np.ndarray:
 
 
 def dh_chain(
-    a,
-    alpha,
-    d,
-    offset=None,
+    a: ArrayLike,
+    alpha: ArrayLike,
+    d: ArrayLike,
+    offset: ArrayLike | None = None,
     *,
     convention: str = "standard",
-    base: np.ndarray | None = None,
-    tip: np.ndarray | None = None,
+    base: ArrayLike | None = None,
+    tip: ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(P, axes)`` for a revolute DH table.
 

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ModelError
 from .files import KINDS
@@ -625,7 +626,7 @@ def load_urdf_robot(
     *,
     srdf: str | os.PathLike[str] | IO[str] | IO[bytes] | None = None,
     self_pairs: Mapping[str, Sequence[Sequence[str]]] | None = None,
-    home: str | Sequence[float] | np.ndarray | None = None,
+    home: str | ArrayLike | None = None,
     samples: int = 1000,
     margin: float = 0.05,
     seed: int = 0,

@@ -12,12 +12,18 @@ from __future__ import annotations
 import io
 import shutil
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..compiled import layout as L
 from . import signals
 from .log import LogWriter, atomic_write, run_summary, write_log, write_summary
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+    from ..simulation import SimResult
+    from .replay import ReplayData
 
 #: Files a run writes (removed before a new run into the same directory, so that a stopped
 #: run never leaves the previous run's summary beside its own log).
@@ -81,7 +87,7 @@ class _Started:
         self.writer.finish(reason)
 
 
-def replay_data(result, robot, title: str = ""):
+def replay_data(result: SimResult, robot: Robot, title: str = "") -> ReplayData:
     """The :class:`~redundancy.outputs.replay.ReplayData` of a simulation result."""
     from .replay import ReplayData
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_array
 from ..compiled import warmup as _warmup
@@ -24,7 +25,9 @@ def row_distance(a: np.ndarray, b: np.ndarray):
     return h, out[1:4], out[4:7], out[7:10]
 
 
-@dataclass
+# init=False: the __init__ written out takes an array-like q (a generated one would be typed
+# by the field, which holds the checked float64 array); it does what the generated one did
+@dataclass(init=False)
 class Configuration:
     """A robot at joint angles ``q`` (rad), with frames, axes, origins and the
     end-effector Jacobian computed once (the numpy reference path).
@@ -43,16 +46,19 @@ class Configuration:
     origins: np.ndarray = field(init=False)  # joint origins p_i (n, 3), m
     jacobian: np.ndarray = field(init=False)  # [J_P; J_O] (6, n)
 
-    def __post_init__(self) -> None:
-        r = self.robot
-        self.q = as_array(self.q, "q", (r.n,))
+    def __init__(self, robot: Robot, q: ArrayLike) -> None:
+        self.robot = r = robot
+        self.q = as_array(q, "q", (r.n,))
         self.frames = r.frames(self.q)
         self.axes = np.einsum("nij,nj->ni", self.frames[:-1, :3, :3], r.axes)
         self.origins = self.frames[:-1, :3, 3].copy()
         self.jacobian = rk.jacobian(r.P, r.axes, self.q, r.jtype)
 
-    def point_jacobian(self, link: int, p: np.ndarray) -> np.ndarray:
+    def point_jacobian(self, link: int, p: ArrayLike) -> np.ndarray:
         """Linear Jacobian (3, n) of world point ``p`` (m) fixed to ``link`` (eq. 3.3.14)."""
+        # the tasks' reference path calls this per critical point: convert, do not check
+        # (a float64 array passes through as it is)
+        p = np.asarray(p, dtype=np.float64)
         J = np.zeros((3, self.robot.n))
         for k in range(link):
             if self.robot.jtype[k] == 1.0:  # prismatic: the point moves along the axis
@@ -95,7 +101,7 @@ class Task(Protocol):
     def terms(self, config: Configuration, t: float) -> TaskTerms: ...
 
 
-def weight_vector(value, name: str, size: int) -> np.ndarray:
+def weight_vector(value: ArrayLike, name: str, size: int) -> np.ndarray:
     """A scalar or per-row weight as a non-negative vector of ``size``."""
     from .._validate import as_array, describe
     from ..exceptions import InputError

@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_array, as_rotation, as_scalar, describe
 from ..exceptions import InputError
@@ -52,7 +53,7 @@ def as_priority(value, name: str = "priority") -> int:
     return int(value)
 
 
-def as_offset(value, name: str = "offset") -> np.ndarray:
+def as_offset(value: ArrayLike | None, name: str = "offset") -> np.ndarray:
     """A 4x4 rigid offset from a point (3,) (m) or a 4x4 pose (rotation checked)."""
     if value is None:
         return np.eye(4)
@@ -71,7 +72,7 @@ def as_offset(value, name: str = "offset") -> np.ndarray:
     return T
 
 
-def as_pose(value, name: str) -> tuple[np.ndarray, np.ndarray]:
+def as_pose(value: ArrayLike, name: str) -> tuple[np.ndarray, np.ndarray]:
     """(p (3,), R (3, 3)) from a 4x4 pose."""
     if np.shape(value) != (4, 4):
         raise InputError(f"{name}: must be a 4x4 pose, got shape {np.shape(value)}")
@@ -137,7 +138,7 @@ class FrameTarget:
             self._set(self.target, kind)
         self._bindings = Bindings()
 
-    def _set(self, target, kind: str) -> None:
+    def _set(self, target: ArrayLike, kind: str) -> None:
         T = as_array(target, f"{kind}.target")
         if T.shape == (3,):
             p, R = T, np.eye(3)
@@ -148,7 +149,7 @@ class FrameTarget:
         self._p, self._R = np.array(p, dtype=float), R
         self.target = T.copy()
 
-    def set_target(self, target) -> None:
+    def set_target(self, target: ArrayLike) -> None:
         """Hold ``target`` from the next step on: a 4x4 pose (m), or a point (3,) for a
         :class:`PositionTask`. Replaces the path, if any; allocation-free in a controller."""
         self._set(target, type(self).__name__)
@@ -211,11 +212,11 @@ class FrameTask(FrameTarget):
     """
 
     path: Path | None = None
-    target: object = None
+    target: ArrayLike | None = None
     link: int | str | None = None
-    offset: object = None
-    position_weight: object = 1e7
-    orientation_weight: object = None
+    offset: ArrayLike | None = None
+    position_weight: ArrayLike = 1e7
+    orientation_weight: ArrayLike | None = None
     gain: float | None = None
     priority: int = 0
     form: str = "sin"

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_array, as_scalar, describe, holds_bool
 from ..exceptions import InputError
@@ -22,7 +23,7 @@ from .frame import as_priority
 from .schedule import smoothstep
 
 
-def _limits(value, name: str) -> np.ndarray:
+def _limits(value: ArrayLike, name: str) -> np.ndarray:
     """A vector of limits (rad): numbers, +-inf allowed, no NaN."""
     try:
         raw = np.asarray(value)
@@ -50,10 +51,10 @@ class JointLimitTask:
         gain: K_c (1/s).
     """
 
-    lower: object
-    upper: object
-    buffer: object = np.radians(10.0)
-    weight: object = None
+    lower: ArrayLike
+    upper: ArrayLike
+    buffer: ArrayLike = np.radians(10.0)
+    weight: ArrayLike | None = None
     gain: float = 1.0
     priority: int = 0
     weight_given: bool = field(init=False, repr=False, default=True)

@@ -19,17 +19,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_scalar, describe
 from ..exceptions import InputError
-from ..geometry import Capsule, Cylinder, Obstacle, Sphere, from_packed
+from ..geometry import Capsule, Cylinder, Obstacle, Primitive, Sphere, from_packed
 from ..motion import Static
 from .base import Configuration, TaskTerms, row_distance
 from .frame import as_priority
 from .schedule import SCHEDULES, smoothstep
 
 
-def _primitive(value, name: str):
+def _primitive(value: Primitive | ArrayLike, name: str) -> Primitive:
     """A geometry primitive from a primitive or its packed row (m)."""
     if isinstance(value, Sphere | Capsule | Cylinder):
         return value
@@ -51,9 +52,9 @@ class MovingObstacle:
         motion: :mod:`redundancy.motion` object giving offset(t) and velocity(t).
     """
 
-    shape: object
+    shape: Primitive | Obstacle | ArrayLike
     soi_margin: float = 0.0
-    soi: object = None
+    soi: Primitive | ArrayLike | None = None
     motion: object = field(default_factory=Static)
     name: str = ""
 

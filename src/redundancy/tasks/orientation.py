@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import describe
 from ..compiled.pose import FORM_ANGLE, FORM_SIN
@@ -49,12 +50,12 @@ class OrientationTask(FrameTarget):
     """
 
     path: Path | None = None
-    weight: object = None
+    weight: ArrayLike | None = None
     gain: float | None = None
     form: str = "sin"
-    target: object = None
+    target: ArrayLike | None = None
     link: int | str | None = None
-    offset: object = None
+    offset: ArrayLike | None = None
     priority: int = 0
     gain_given: bool = field(init=False, repr=False, default=True)
     weight_given: bool = field(init=False, repr=False, default=True)

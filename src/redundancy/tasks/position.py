@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..path import Path
 from .base import Configuration, TaskTerms, weight_vector
@@ -41,11 +42,11 @@ class PositionTask(FrameTarget):
     """
 
     path: Path | None = None
-    weight: object = 1e7
+    weight: ArrayLike = 1e7
     gain: float | None = None
-    target: object = None
+    target: ArrayLike | None = None
     link: int | str | None = None
-    offset: object = None
+    offset: ArrayLike | None = None
     priority: int = 0
     gain_given: bool = field(init=False, repr=False, default=True)
     _takes_point = True

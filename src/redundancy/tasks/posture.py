@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_array, as_scalar
 from ..exceptions import InputError
@@ -36,8 +37,8 @@ class PostureTask:
         priority: level of the hierarchy (0 first). A posture task is meant for the lowest.
     """
 
-    reference: object = None
-    weight: object = 1.0
+    reference: ArrayLike | None = None
+    weight: ArrayLike = 1.0
     gain: float = 1.0
     priority: int = 0
 
@@ -85,8 +86,8 @@ class JointTask:
     """
 
     joints: object
-    values: object
-    weight: object = 1e3
+    values: ArrayLike
+    weight: ArrayLike = 1e3
     gain: float = 10.0
     priority: int = 0
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validate import as_scalar, describe
 from ..exceptions import InputError
@@ -40,11 +41,11 @@ class RelativeFrameTask:
 
     link_a: int | str
     link_b: int | str
-    target: object = None
-    offset_a: object = None
-    offset_b: object = None
-    position_weight: object = 1e7
-    orientation_weight: object = 1e5
+    target: ArrayLike | None = None
+    offset_a: ArrayLike | None = None
+    offset_b: ArrayLike | None = None
+    position_weight: ArrayLike = 1e7
+    orientation_weight: ArrayLike = 1e5
     gain: float = 10.0
     priority: int = 0
 
@@ -67,7 +68,7 @@ class RelativeFrameTask:
         self.priority = as_priority(self.priority, "RelativeFrameTask.priority")
         self._bindings = Bindings()
 
-    def set_target(self, target) -> None:
+    def set_target(self, target: ArrayLike) -> None:
         """Hold pose ``target`` (4x4) of frame a in frame b from the next step on."""
         self.target = as_offset(target, "RelativeFrameTask.target")
         self._bindings.notify(self)
