@@ -68,6 +68,8 @@ def python_blocks(text: str, name: str) -> list[Block]:
             k += 1
         if k == len(lines):
             raise ValueError(f"{name}:{start}: fence not closed")
+        if lang in ("py", "py3", "python3"):  # would be passed over unseen
+            raise ValueError(f"{name}:{start}: fence ```{lang}: write ```python")
         if lang == "python":
             if rest not in ("", NO_RUN):
                 raise ValueError(f"{name}:{start}: unknown word {rest!r} after ```python "
@@ -131,7 +133,8 @@ def mypy_programs(sources: dict[str, str], tmp: Path) -> dict[str, list[str]]:
             errors[files[Path(path).name]].append(f"{files[Path(path).name]}:{rest}")
         elif line.strip():
             errors.setdefault("(mypy)", []).append(line)
-    if code not in (0, 1) or err.strip():
+    # exit 2 with errors in the files: a syntax error, reported by its file above
+    if err.strip() or (code not in (0, 1) and not any(errors.values())):
         errors.setdefault("(mypy)", []).append(f"mypy exit {code}: {err}")
     return errors
 
@@ -254,6 +257,12 @@ def test_blocks_keep_their_line_numbers_and_markers():
 def test_an_unknown_word_after_python_is_refused(fence):
     with pytest.raises(ValueError, match="unknown word"):
         python_blocks(f"{fence}\npass\n```\n", "typo.md")
+
+
+@pytest.mark.parametrize("lang", ["py", "python3"])
+def test_another_spelling_of_python_is_refused(lang):
+    with pytest.raises(ValueError, match="write ```python"):
+        python_blocks(f"```{lang}\npass\n```\n", "spelling.md")
 
 
 def test_an_unclosed_fence_is_refused():
