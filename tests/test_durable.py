@@ -27,6 +27,10 @@ from redundancy.outputs.log import LogWriter, read_log
 from redundancy.reproduce import scenario_dir
 
 SRC = str(Path(rd.__file__).resolve().parents[1])
+
+# one pytest-xdist worker runs the whole module: the fault-injection children run once, together
+pytestmark = pytest.mark.xdist_group("test_durable")
+
 DRIVER = """
 import sys
 import redundancy.simulation as s
@@ -44,9 +48,6 @@ if sys.argv[3] == "slow-start":
         return real(path)
     sc.load_scenario = slow
 from redundancy.cli import main
-
-# one pytest-xdist worker runs the whole module: the fault-injection children run once, together
-pytestmark = pytest.mark.xdist_group("test_durable")
 sys.exit(main(["run", sys.argv[4], "--out", sys.argv[5], "--quiet", "--no-replay"]))
 """
 
