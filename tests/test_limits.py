@@ -316,7 +316,7 @@ def test_readme_example_avoids_the_ball():
     """The README's Python example (the library's defaults) with solver='qp': the clearance
     over the whole run stays at the 10 mm floor (within 0.05 mm; 10.000 mm measured with the
     dampers' prediction correction), every joint within its speed limit (WDLS, same code,
-    goes about 70 mm into the ball, too fast). With the orientation default W_O = 1e7 the
+    goes about 70 mm into the ball, too fast). With the orientation default W_O = 1e8 the
     hand gives way in position, not in orientation, and reaches its pose once the ball has
     passed (the task-stack issue: final error <= 1 mm and <= 0.01 rad), measured from the
     arm's own forward kinematics against the path."""

@@ -35,10 +35,14 @@ from .base import Configuration, TaskTerms, weight_vector
 
 MAX_LEVELS = 4  # priority levels the compiled step solves (0 .. MAX_LEVELS - 1)
 DEFAULT_GAIN = 100.0  # 1/s: K of a frame task given no gain (lowered to 1/dt, gain_at_period)
-# m: an orientation weight given none is the position weight times this squared, so that 1 rad
-# costs what 1 m does (the arms here reach about 1 m; mink's and pink's costs 1 and 1);
-# measured on the random scenes, docs/design.md "Choosing weights"
-ORIENTATION_LENGTH = 1.0
+# m: an orientation weight given none is the position weight times this squared (1e8 for the
+# default 1e7): 1 rad costs what 3.16 m do. Chosen on the seeded random scenes, where a hard
+# limit forces the pose off and the weights decide where the error goes: with 1 m (1 rad ~
+# 1 m, mink's cost ratio) the p90 final orientation error was 0.01-0.05 rad, with sqrt(10) m
+# 0.001-0.005 rad at the same position errors, on seed 0 and on the held-out seed 1
+# (docs/design.md "Choosing weights", docs/peers.md "Random scenes")
+ORIENTATION_AREA = 10.0  # L^2 (m^2), exact: the weights multiply by it
+ORIENTATION_LENGTH = ORIENTATION_AREA**0.5
 FORMS = {"sin": 0, "angle": 1}
 
 
@@ -204,8 +208,9 @@ class FrameTask(FrameTarget):
         offset: a point (3,) (m) or 4x4 pose fixed to the link.
         position_weight: scalar or (3,), >= 0, 1/m^2 (default 1e7, the book's 10 per mm^2).
         orientation_weight: scalar or (3,), >= 0, 1/rad^2. Not given: the position weight
-            times L^2, L = ``ORIENTATION_LENGTH`` = 1 m, so that 1 rad of orientation error
-            costs what 1 m of position error does (docs/design.md "Choosing weights").
+            times L^2, L = ``ORIENTATION_LENGTH`` = sqrt(10) m (1e8 with the default position
+            weight): 1 rad of orientation error costs what 3.16 m of position error do
+            (docs/design.md "Choosing weights").
         gain: K (1/s); not given: 100, lowered to 1/dt in a Controller of longer period.
         priority: level of the hierarchy (0 first).
         form: orientation error "sin" (the book's k sin(phi)) or "angle" (k phi).
@@ -237,7 +242,7 @@ class FrameTask(FrameTarget):
         """The six row weights (1/m^2, then 1/rad^2)."""
         wo = self.orientation_weight
         if wo is None:
-            wo = self.position_weight * ORIENTATION_LENGTH**2
+            wo = self.position_weight * ORIENTATION_AREA
         return np.concatenate([self.position_weight, wo])
 
     def error(self, config: Configuration, t: float) -> np.ndarray:

@@ -21,12 +21,13 @@ from ..exceptions import InputError
 from ..path import Path
 from ..reference.pose import orientation_error
 from .base import Configuration, TaskTerms, weight_vector
-from .frame import ORIENTATION_LENGTH, FrameTarget
+from .frame import ORIENTATION_AREA, FrameTarget
 
 FORMS = {"sin": FORM_SIN, "angle": FORM_ANGLE}
 # 1/rad^2: W_O of an orientation task given no weight: the default position weight 1e7 1/m^2
-# times (1 m)^2, so 1 rad costs what 1 m does (docs/design.md "Choosing weights")
-DEFAULT_WEIGHT = 1e7 * ORIENTATION_LENGTH**2
+# times ORIENTATION_AREA = L^2 = 10 m^2, so 1 rad costs what 3.16 m do (= 1e8;
+# docs/design.md "Choosing weights")
+DEFAULT_WEIGHT = 1e7 * ORIENTATION_AREA
 
 
 @dataclass(eq=False)
@@ -36,10 +37,11 @@ class OrientationTask(FrameTarget):
     Args:
         path: desired poses (only rotations are used here), or None with ``target``.
         weight: W_O diagonal, scalar or (3,), >= 0, 1/rad^2. Not given:
-            ``DEFAULT_WEIGHT`` = 1e7, the default W_P times (1 m)^2: 1 rad of orientation
-            error costs what 1 m of position error does (the book's 10 per rad^2 against 10
-            per mm^2 made 1 rad cost what 1 mm does, and the pose gave its orientation away
-            first: docs/design.md, "Choosing weights"); ``weight_given`` says which.
+            ``DEFAULT_WEIGHT`` = 1e8, the default W_P times (sqrt(10) m)^2: 1 rad of
+            orientation error costs what 3.16 m of position error do (the book's 10 per
+            rad^2 against 10 per mm^2 made 1 rad cost what 1 mm does, and the pose gave its
+            orientation away first: docs/design.md, "Choosing weights"); ``weight_given``
+            says which.
         gain: K_pO (1/s), >= 0. Not given: 100, or 1/dt in a Controller whose period is
             longer than 10 ms, as the position task. ``gain_given`` says which.
         form: ``"sin"`` (the book's k sin(phi)) or ``"angle"`` (k phi: zero only when the
