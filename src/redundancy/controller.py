@@ -421,7 +421,6 @@ class Controller:
         robot = self.robot
         seen: set[type] = set()
         obstacles: list = []
-        prm[L.P_RHO] = 1e4
         prm[L.P_QPITER] = 200
         for lim in limits:
             if not isinstance(lim, _LIMIT_TYPES):

@@ -60,7 +60,6 @@ def solve_limited(
     dt: float = 0.01,
     qd_prev=None,
     obst=None,
-    rho: float = 1e4,
     predicted=None,
 ):
     """Plain-numpy reference of the QP mode (``Controller(..., solver="qp")``): the WDLS
@@ -68,15 +67,16 @@ def solve_limited(
     through qpsolvers (test oracles, not dependencies of the library). ``obst`` holds the
     packed obstacle rows (o, 20) the obstacle limit sees, ``predicted`` the distances the
     last step predicted (:meth:`redundancy.Controller.predicted_distances`; None: no
-    correction). Returns (q_dot, relaxation):
-    the relaxation of each joint interval and of each damper row (0 where the limit held).
+    correction). Where the rows cannot all hold, the least relaxation first, then the
+    objective under it (:func:`least_relaxation`; daqp, or quadprog where daqp calls the
+    relaxed set infeasible). Returns (q_dot, relaxation): the
+    relaxation of each joint interval and of each damper row (0 where the limit held).
     """
     import qpsolvers
 
     A, b, lo, hi, C, c_lo, jrel = limited_problem(
         config, tasks, damping, t, limits, dt=dt, qd_prev=qd_prev, obst=obst, predicted=predicted
     )
-    n = config.robot.n
     r = C.shape[0]
     kw = dict(solver="daqp", lb=lo, ub=hi, primal_tol=1e-12, dual_tol=1e-12)
     x = None
@@ -86,14 +86,35 @@ def solve_limited(
         x = qpsolvers.solve_qp(A, -b, **kw)
     if x is not None:
         return x, np.concatenate([jrel, np.zeros(r)])
-    # infeasible: one slack per row, cost rho max(A_ii, 1) / 2 s^2
-    w = rho * max(float(np.max(np.diag(A))), 1.0)
-    H = np.block([[A, np.zeros((n, r))], [np.zeros((r, n)), w * np.eye(r)]])
-    G = -np.hstack([C, np.eye(r)])
+    s, x1 = least_relaxation(lo, hi, C, c_lo)
+    relaxed = s > 0.0
+    # the rows relaxed by their slacks, 1e-12 m/s more as the compiled step does; daqp may
+    # call that thin set (a row reachable only on a face of the box) infeasible: then
+    # quadprog, and last the least-slack q_dot, which meets the relaxed rows
+    c2 = np.where(relaxed, c_lo - s - 1e-12, c_lo)
+    x = qpsolvers.solve_qp(A, -b, -C, -c2, **kw)
+    if x is None:
+        x = qpsolvers.solve_qp(A, -b, -C, -c2, lb=lo, ub=hi, solver="quadprog")
+    if x is None:
+        x = x1
+    x = np.clip(x, lo, hi)  # as the compiled step: the joint intervals exactly
+    give = np.where(relaxed, np.maximum(c_lo - C @ x, 0.0), 0.0)
+    return x, np.concatenate([jrel, give])
+
+
+def least_relaxation(lo, hi, C, c_lo, eps: float = 1e-8) -> tuple[np.ndarray, np.ndarray]:
+    """The least slacks s >= 0 (m/s) that make C q_dot + s >= c_lo hold within the joint
+    intervals lo <= q_dot <= hi: the least-squares minimum, with eps |q_dot|^2 added only to
+    make the QP strictly convex (as the compiled step does, ``stages.solve.EPS_X``); daqp.
+    Returns (s, the q_dot found with them)."""
+    import qpsolvers
+
+    n, r = lo.shape[0], C.shape[0]
+    H = np.diag(np.concatenate([np.full(n, eps), np.ones(r)]))
     y = qpsolvers.solve_qp(
         H,
-        np.concatenate([-b, np.zeros(r)]),
-        G,
+        np.zeros(n + r),
+        -np.hstack([C, np.eye(r)]),
         -c_lo,
         lb=np.concatenate([lo, np.zeros(r)]),
         ub=np.concatenate([hi, np.full(r, np.inf)]),
@@ -101,7 +122,7 @@ def solve_limited(
         primal_tol=1e-12,
         dual_tol=1e-12,
     )
-    return y[:n], np.concatenate([jrel, np.maximum(y[n:], 0.0)])
+    return np.maximum(y[n:], 0.0), y[:n]
 
 
 def qp_tasks(tasks, limits) -> list:
