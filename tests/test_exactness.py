@@ -3,8 +3,10 @@ not notice a bug"): an outside mutation run found four one-line bugs that every 
 
 * the collision damper's bound -xi (d - d_s) / (d_i - d_s), per row of a real step, with the
   row's own distance (and the Python twin :meth:`Damper.lower_bound`);
-* the position limit's braking bound sqrt(2 a room): where it is the active bound, the
-  compiled joint interval ends exactly there, and the arm uses its whole braking distance;
+* the position limit's braking bound (the discrete braking curve of the step form, since
+  issue 24 "Hard limits where they could hold"): where it is the active bound, the compiled
+  joint interval ends exactly there, the arm uses its whole braking distance, and the
+  acceleration limit never has to give way to it;
 * a step's ``relaxed`` when a joint interval and dampers both give way: the largest of all;
 * ``redundancy verify`` on a corrupted log: q that does not follow from q_dot (Euler), and
   edited frames, each alone, must make it disagree.
@@ -85,13 +87,29 @@ def test_damper_lower_bound_twin_holds_its_formula():
 
 
 # ------------------------------------------------------------------ (b) the braking bound
-def test_position_limit_lets_the_joint_use_its_whole_braking_distance():
+def _braking(room, a, gain):
+    """The step form's discrete braking bound (rad/s): v (v + a dt) = 2 a (room - c a dt^2),
+    c = (2 - g)^2 / (8 g^2); 0 within c a dt^2 of the limit."""
+    a = a * (1.0 - 1e-9)  # the curve's deceleration, a hair inside the limit
+    r = room - (2.0 - gain) ** 2 / (8.0 * gain * gain) * a * DT * DT
+    if r <= 0.0:
+        return 0.0
+    h = 0.5 * a * DT
+    return float(np.sqrt(h * h + 2.0 * a * r) - h)
+
+
+@pytest.mark.parametrize("a", [4.0, 13.05, 50.0])
+def test_position_limit_lets_the_joint_use_its_whole_braking_distance(a):
     """Joint 1 driven at its upper limit under an acceleration limit a: in every step where
-    sqrt(2 a room) is the tightest of the joint's bounds (speed, position step, acceleration
-    window around the last q_dot), the compiled interval's upper end is exactly it; and the
-    joint ends at the limit, not short of it."""
+    the braking bound is the tightest of the joint's bounds (speed, position step,
+    acceleration window around the last q_dot), the compiled interval's upper end is exactly
+    it; the joint ends at the limit, not short of it; and no step has to give up the
+    acceleration limit for the position limit (with the continuous sqrt(2 a room) of before
+    issue 24, the step where the step form takes over asked up to 2 a dt of braking: the
+    acceleration limit was relaxed by up to a dt, in 56 of 100 Panda crossing scenes of
+    benchmarks/crossing_scenes.py --acceleration)."""
     robot = rd.robots.panda()
-    a, gain = 4.0, 0.95
+    gain = 0.95
     limits = [rd.JointPositionLimit(gain=gain), rd.JointVelocityLimit(),
               rd.JointAccelerationLimit(acceleration=a)]
     ctrl = rd.Controller(robot, [rd.JointTask([0], [robot.upper[0] + 1.0], weight=1e3,
@@ -105,10 +123,12 @@ def test_position_limit_lets_the_joint_use_its_whole_braking_distance():
         qd = ctrl.step(q, k * DT).copy()
         row = ctrl.limit_rows()[0]
         assert row.kind == "joint" and row.i == 0 and row.value == q[0]
+        assert row.relaxation == 0.0 and ctrl.value("relaxed") == 0.0, (k, row)
+        assert abs(qd[0] - prev[0]) <= a * DT * (1 + 1e-12), k
         room = robot.upper[0] - q[0]
         bounds = {"speed": robot.velocity[0], "position": gain * room / DT,
                   "acceleration": prev[0] + a * DT,
-                  "braking": np.sqrt(2.0 * a * room) if room > 0 else np.inf}
+                  "braking": _braking(room, a, gain) if room > 0 else np.inf}
         if min(bounds, key=bounds.get) == "braking" and bounds["braking"] < 0.99 * min(
             bounds["speed"], bounds["acceleration"]
         ):
@@ -117,8 +137,26 @@ def test_position_limit_lets_the_joint_use_its_whole_braking_distance():
             assert qd[0] == pytest.approx(row.upper, rel=1e-9)  # and the arm uses it
         prev = qd
         q = q + DT * qd
-    assert braking >= 20  # the braking bound was the active one over a real stretch
-    assert robot.upper[0] - q[0] < 1e-3, robot.upper[0] - q[0]  # it reaches the limit
+    assert braking >= 10  # the braking bound was the active one over a real stretch
+    assert 0.0 <= robot.upper[0] - q[0] < 1e-3, robot.upper[0] - q[0]  # it reaches the limit
+
+
+def test_braking_bound_is_consistent_with_the_acceleration_limit():
+    """The step form's braking bound B and the acceleration limit together: from every room
+    and every speed B allows, the next step's bound min(B, g room / dt) is at most a dt lower
+    (so a joint on its braking curve never needs the acceleration limit relaxed), for gains
+    0.05 ... 1; B never exceeds the continuous sqrt(2 a room) (no limit loosened)."""
+    from redundancy.limits.joint_interval import braking_bound
+
+    a = 10.0
+    for gain in (0.05, 0.3, 0.95, 1.0):
+        room = np.concatenate([np.linspace(0.0, 0.05, 20001), np.geomspace(0.05, 10.0, 2001)])
+        for r in room:
+            v = min(gain * r / DT, braking_bound(r, a, DT, gain))
+            assert v <= np.sqrt(2 * a * r) + 1e-12
+            r2 = r - DT * v
+            nxt = min(gain * r2 / DT, braking_bound(r2, a, DT, gain))
+            assert nxt >= v - a * DT - 1e-9, (gain, r, v, nxt)
 
 
 # ------------------------------------------------------------------ (c) relaxed: the largest

@@ -15,6 +15,23 @@ from __future__ import annotations
 import numpy as np
 
 
+def braking_bound(room, a, dt, gain, form="step"):
+    """The largest speed (rad/s) toward a limit ``room`` (rad) away that still lets the joint
+    stop under its acceleration limit ``a`` (rad/s^2). Step form: the discrete braking curve
+    v (v + a dt) = 2 a (room - c a dt^2), c = (2 - g)^2 / (8 g^2) for the step gain g (0
+    where room <= c a dt^2); with it, from any speed the interval allows, the next step's
+    bound is at most a dt lower, so the acceleration limit never gives way to the position
+    limit. Damper form: sqrt(2 a room). (:func:`redundancy.compiled.stages.limits.braking_bound`)"""
+    if form == "damper":
+        return float(np.sqrt(2 * a * room))
+    a = a * (1.0 - 1e-9)  # a hair inside: rounding never makes the two bounds cross
+    r = room - (2.0 - gain) ** 2 / (8.0 * gain * gain) * a * dt * dt
+    if r <= 0:
+        return 0.0
+    h = 0.5 * a * dt
+    return float(np.sqrt(h * h + 2 * a * r) - h)
+
+
 def joint_interval(q, qd_prev, dt, position=None, velocity=None, acceleration=None, robot=None):
     """Plain-numpy reference of the compiled joint interval: (lo, hi, relaxation) (n,) each,
     from the resolved limits (``position`` = (lower, upper, margin, form, gain, zone),
@@ -40,9 +57,9 @@ def joint_interval(q, qd_prev, dt, position=None, velocity=None, acceleration=No
                 phi, plo = gain * up / dt, -gain * dn / dt
             if acceleration is not None:
                 if up > 0:
-                    phi = min(phi, np.sqrt(2 * acceleration[i] * up))
+                    phi = min(phi, braking_bound(up, acceleration[i], dt, gain, form))
                 if dn > 0:
-                    plo = max(plo, -np.sqrt(2 * acceleration[i] * dn))
+                    plo = max(plo, -braking_bound(dn, acceleration[i], dt, gain, form))
         l2, h2 = max(vlo, plo), min(vhi, phi)
         if l2 > h2:
             rel[i] = l2 - h2

@@ -3,9 +3,11 @@ task, Sec. 3.3.3).
 
 Step form (mink's configuration limit): q + dt q_dot / gain stays within
 [lower + margin, upper - margin], i.e. q_dot_i <= gain (upper_i - margin_i - q_i) / dt and
-likewise below; with an acceleration limit also |q_dot_i| <= sqrt(2 a_i room_i), so that
-the joint can still brake in time. Damper form: inside a zone next to a limit,
-q_dot_i <= gain room_i / zone. Units: rad (m for a prismatic joint), s.
+likewise below; with an acceleration limit also the discrete braking bound (step form:
+v (v + a_i dt) <= 2 a_i (room_i - c a_i dt^2), c = (2 - gain)^2 / (8 gain^2); damper form:
+sqrt(2 a_i room_i)), so that the joint can still brake in time
+(:func:`redundancy.limits.joint_interval.braking_bound`). Damper form: inside a zone next to
+a limit, q_dot_i <= gain room_i / zone. Units: rad (m for a prismatic joint), s.
 """
 
 from __future__ import annotations
@@ -27,7 +29,9 @@ class JointPositionLimit:
 
     ``form="step"`` (mink's configuration limit): q + dt q_dot / gain stays inside, i.e.
     q_dot_i <= gain (upper_i - margin - q_i) / dt, and likewise below; with an acceleration
-    limit also |q_dot_i| <= sqrt(2 a_i room_i), so the joint can still brake in time.
+    limit also a braking bound, so the joint can still brake in time (step form: the
+    discrete braking curve, with which the acceleration limit never has to give way to the
+    position limit; :func:`redundancy.limits.joint_interval.braking_bound`).
     ``form="damper"``: inside a zone (rad) next to a limit, q_dot_i <= gain room_i / zone,
     a velocity damper that allows ``gain`` (rad/s) at the zone's edge and 0 at the limit.
 

@@ -5,8 +5,9 @@ Joint i gets one interval lo_i <= q_dot_i <= hi_i, the intersection of
 * speed:        |q_dot_i| <= v_i;
 * acceleration: |q_dot_i - q_dot_prev,i| <= a_i dt;
 * position, step form:  q_lo + margin <= q_i + dt q_dot_i / gain <= q_hi - margin, i.e.
-  q_dot_i <= gain (q_hi - margin - q_i) / dt, and with an acceleration limit also
-  q_dot_i <= sqrt(2 a_i (q_hi - margin - q_i)) (the joint can still brake in time);
+  q_dot_i <= gain (q_hi - margin - q_i) / dt, and with an acceleration limit also the
+  discrete braking bound of :func:`braking_bound` (the joint can still brake in time, and
+  the next step's bound is never more than a_i dt lower);
   damper form: inside a zone z of the limit, q_dot_i <= xi (q_hi - margin - q_i) / z.
 
 When these conflict (a joint already past a limit, or too fast to brake) the interval is
@@ -44,6 +45,26 @@ from .. import layout as L
 from ..kinematics import point_row_into
 
 
+@nb.njit(cache=True, inline="always")
+def braking_bound(room, a, dt, gain, damper):
+    """The largest speed (rad/s) toward a limit ``room`` (rad) away from which the joint can
+    still stop within its acceleration limit ``a`` (rad/s^2). Step form (ours, issue 24): the
+    discrete braking curve v (v + a dt) = 2 a (room - c a dt^2), c = (2 - g)^2 / (8 g^2) for
+    the step gain g: from any speed it allows, the next step's bound (this one's, or the
+    step form's g room / dt) is at most a dt lower, so the acceleration limit never has to
+    give way to the position limit (the continuous sqrt(2 a room) asked up to twice a dt
+    where the step form takes over; the joint now stops at most c a dt^2, 0.2 mrad at
+    a = 13 rad/s^2, short of the limit). Damper form: sqrt(2 a room), as before."""
+    if damper:
+        return np.sqrt(2.0 * a * room)
+    a = a * (1.0 - 1e-9)  # a hair inside: rounding never makes the two bounds cross
+    r = room - (2.0 - gain) ** 2 / (8.0 * gain * gain) * a * dt * dt
+    if r <= 0.0:
+        return 0.0
+    h = 0.5 * a * dt
+    return np.sqrt(h * h + 2.0 * a * r) - h
+
+
 @nb.njit(cache=True)
 def joint_box(q, qprev, prm, blk, lo, hi, lim):
     """Fill the joint interval ``lo``, ``hi`` (rad/s or m/s) and the joint rows of ``lim``;
@@ -79,9 +100,9 @@ def joint_box(q, qprev, prm, blk, lo, hi, lim):
                 plo = -gain * dn / dt
             if prm[L.P_LAON] > 0.0:
                 if up > 0.0:
-                    phi = min(phi, np.sqrt(2.0 * amax * up))
+                    phi = min(phi, braking_bound(up, amax, dt, gain, damper))
                 if dn > 0.0:
-                    plo = max(plo, -np.sqrt(2.0 * amax * dn))
+                    plo = max(plo, -braking_bound(dn, amax, dt, gain, damper))
         # intersect by priority: speed, then position, then acceleration
         l1, h1 = vlo, vhi
         relax = 0.0
