@@ -2,7 +2,7 @@
 
     python benchmarks/crossing_scenes.py [--arms panda rediestro] [--scenes 50] [--seed 0]
                                          [--speed 0.05 0.15] [--acceleration]
-                                         [--out-name crossing_scenes]
+                                         [--obstacle-rate R] [--out-name crossing_scenes]
 
 Scenes (:func:`make_scene`, scene ``i`` depends only on ``(seed, arm, i)``): a start
 configuration drawn in the inner joint box of benchmarks/_random_scenes.py (every self pair
@@ -15,7 +15,8 @@ as far past the point.
 
 Controller: the README's Python example (PositionTask, OrientationTask, JointLimitTask
 buffer 0.15, ObstacleTask smooth, SelfCollisionTask margin 0.04, VariableDamping(0.5, 20),
-``solver="qp"`` with the default limits; ``--acceleration`` adds a JointAccelerationLimit).
+``solver="qp"`` with the default limits; ``--acceleration`` adds a JointAccelerationLimit,
+``--obstacle-rate`` sets the obstacle damper's rate xi / (d_i - d_s)).
 Every step: coal distances (arm-sphere, self), the limit rows, and at every relaxed step
 the step's QP rebuilt in numpy (:func:`redundancy.solver.limited_problem`, checked against
 the controller's own bounds) and examined with scipy's HiGHS (:func:`attribute`).
@@ -126,8 +127,11 @@ def make_scene(arm: str, index: int, seed: int, speed=(0.05, 0.15)) -> Scene:
     raise RuntimeError(f"{arm} scene {index}: no crossing line in 1000 draws")
 
 
-def controller(scene: Scene, acceleration: bool = False) -> tuple[rd.Controller, list]:
-    """The README example's controller (QP, default limits) on ``scene``; (ctrl, tasks)."""
+def controller(scene: Scene, acceleration: bool = False,
+               obstacle_rate: float | None = None) -> tuple[rd.Controller, list]:  # fmt: skip
+    """The README example's controller (QP, default limits) on ``scene``; (ctrl, tasks).
+    ``acceleration`` adds a JointAccelerationLimit; ``obstacle_rate`` (1/s) gives the
+    ObstacleLimit the speed rate (d_i - d_s) instead of its default (20 1/s)."""
     robot = G.robot(scene.arm)
     T0 = robot.fk(scene.q0)
     path = rd.Path.hold(T0[:3, 3], T0[:3, :3])
@@ -141,8 +145,14 @@ def controller(scene: Scene, acceleration: bool = False) -> tuple[rd.Controller,
         rd.SelfCollisionTask(margin=0.04),
     ]
     limits = None
-    if acceleration:
-        limits = rd.limits.default_limits(robot, True) + [rd.JointAccelerationLimit()]
+    if acceleration or obstacle_rate is not None:
+        limits = rd.limits.default_limits(robot, True)
+        if acceleration:
+            limits.append(rd.JointAccelerationLimit())
+        if obstacle_rate is not None:
+            ob = rd.ObstacleLimit()
+            ob = rd.ObstacleLimit(speed=obstacle_rate * (ob.influence - ob.safety))
+            limits = [ob if isinstance(lim, rd.ObstacleLimit) else lim for lim in limits]
     ctrl = rd.Controller(robot, tasks, rd.VariableDamping(gain=0.5, maximum=20.0),
                          solver="qp", limits=limits, dt=DT)  # fmt: skip
     return ctrl, tasks
@@ -394,9 +404,10 @@ def cause(a: dict) -> str:
 
 
 # ---------------------------------------------------------------- run
-def run_scene(scene: Scene, acceleration: bool = False, analyse: bool = True) -> dict:
+def run_scene(scene: Scene, acceleration: bool = False, analyse: bool = True,
+              obstacle_rate: float | None = None) -> dict:  # fmt: skip
     robot = G.robot(scene.arm)
-    ctrl, tasks = controller(scene, acceleration)
+    ctrl, tasks = controller(scene, acceleration, obstacle_rate)
     oracle = Coal(robot, scene.radius)
     q = scene.q0.copy()
     n = robot.n
@@ -537,6 +548,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--speed", type=float, nargs=2, default=(0.05, 0.15), help="m/s")
     ap.add_argument("--acceleration", action="store_true", help="add a JointAccelerationLimit")
+    ap.add_argument("--obstacle-rate", type=float, default=None,
+                    help="ObstacleLimit speed / (d_i - d_s), 1/s (default: the library's, 20)")
     ap.add_argument("--only", type=int, nargs="*", help="run only these scene indices")
     ap.add_argument("--out-name", default="crossing_scenes")
     args = ap.parse_args()
@@ -548,7 +561,7 @@ def main() -> None:
         idx = args.only if args.only else range(args.scenes)
         for i in idx:
             sc = make_scene(arm, i, args.seed, tuple(args.speed))
-            r = run_scene(sc, args.acceleration)
+            r = run_scene(sc, args.acceleration, obstacle_rate=args.obstacle_rate)
             results[arm].append(r)
             print(
                 f"{arm} {i}: link {sc.link} {sc.speed:.3f} m/s r {sc.radius:.3f}: "
@@ -560,7 +573,8 @@ def main() -> None:
         f"{time.strftime('%Y-%m-%d')}, `{' '.join(['python', *sys.argv])}`: seed {args.seed}, "
         f"speeds {args.speed[0]}-{args.speed[1]} m/s, "
         f"{'default limits + JointAccelerationLimit' if args.acceleration else 'default limits'}"
-        f"; python {platform.python_version()}, numpy {np.__version__}; "
+        + (f", obstacle damper rate {args.obstacle_rate:g} 1/s" if args.obstacle_rate else "")
+        + f"; python {platform.python_version()}, numpy {np.__version__}; "
         f"wall {time.perf_counter() - t0:.0f} s."
     )
     md = report(results, note)

@@ -106,8 +106,8 @@ def test_position_limit_lets_the_joint_use_its_whole_braking_distance(a):
     it; the joint ends at the limit, not short of it; and no step has to give up the
     acceleration limit for the position limit (with the continuous sqrt(2 a room) of before
     issue 24, the step where the step form takes over asked up to 2 a dt of braking: the
-    acceleration limit was relaxed by up to a dt, in 56 of 100 Panda crossing scenes of
-    benchmarks/crossing_scenes.py --acceleration)."""
+    acceleration limit was relaxed by up to a dt, in 49 of 100 Panda and 7 of 100 REDIESTRO
+    scenes of benchmarks/crossing_scenes.py --acceleration)."""
     robot = rd.robots.panda()
     gain = 0.95
     limits = [rd.JointPositionLimit(gain=gain), rd.JointVelocityLimit(),
