@@ -3,6 +3,7 @@
     python scripts/mutate.py                 # every mutant
     python scripts/mutate.py --only euler_step jla_upper_sign
     python scripts/mutate.py --list
+    python scripts/mutate.py --only gerschgorin_radius --tests tests/test_solver.py
 
 Each mutant is one edit (file, the line as it is, the bug), with the test files that should
 kill it (a short list per mutant, to stay fast). For each: write the bug, clear numba's
@@ -21,7 +22,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,6 +42,7 @@ class Mutant:
 M = "tests/test_mutants.py"
 S = "tests/test_strict_inputs.py"
 E = "tests/test_exactness.py"
+X = "tests/test_exactness_more.py"
 MUTANTS = [
     # --- the eight gaps of issue 14, and the 'sin' form of the twin test
     Mutant("jla_upper_sign", "compiled/stages/joint_limits.py",
@@ -134,6 +136,67 @@ MUTANTS = [
            "1e-12",
            "    kin_ok = max_p <= TOL_KINEMATICS and max_obs_row <= 1e-12", (E,),
            "verify's verdict without the comparison of the logged frames"),
+    # --- issue 24, second pass: quantities only checked to be safe (tests/test_exactness_more.py)
+    Mutant("position_damper_form", "compiled/stages/limits.py",
+           "                    phi = gain * up / zone",
+           "                    phi = gain * up / dt", (X,),
+           "the position limit's damper form normalised by dt, as the step form (compiled)"),
+    Mutant("position_damper_zone_numpy", "limits/joint_interval.py",
+           "                phi = gain * up / zone if up < zone else np.inf",
+           "                phi = gain * up / zone", (X,),
+           "the damper form's bound applied outside its zone too (numpy twin)"),
+    Mutant("gerschgorin_radius", "compiled/linalg.py",
+           "            if j != i:",
+           "            if j >= 0:", (X,),
+           "the Gerschgorin radius summing the diagonal too (a bound still, but <= 0)"),
+    Mutant("gerschgorin_radius_numpy", "damping.py",
+           "            lam = np.min(np.diag(S) - (np.abs(S).sum(axis=1) - np.abs(np.diag(S))))",
+           "            lam = np.min(np.diag(S) - np.abs(S).sum(axis=1))", (X,),
+           "the same in VariableDamping.sigma_min"),
+    Mutant("cond_scaled_squared", "compiled/stages/damping.py",
+           "        diag[L.D_CONDS] = np.sqrt(ev[5] / ev[0]) if ev[0] > 0.0 else np.inf",
+           "        diag[L.D_CONDS] = ev[5] / ev[0] if ev[0] > 0.0 else np.inf", (X,),
+           "cond_scaled as the Gram matrix's condition number, the square of J's"),
+    Mutant("n_limits_joints_only", "compiled/stages/solve.py",
+           "    for i in range(n + nr):",
+           "    for i in range(n):", (X,),
+           "n_limits counting the active joint bounds only, not the damper rows"),
+    Mutant("relaxed_row_multiplier", "compiled/stages/solve.py",
+           "        lim[n + r, 7] = lam2[nv + r]",
+           "        lim[n + r, 7] = lam2[n + r]", (X,),
+           "a relaxed row's multiplier read from its slack's bound, not the row"),
+    Mutant("obstacle_row_indices", "compiled/stages/limits.py",
+           "                _lim_row(lim[r0 + nr], L.C_OBST, j, k, rec[1], rlo[nr])",
+           "                _lim_row(lim[r0 + nr], L.C_OBST, k, j, rec[1], rlo[nr])", (X,),
+           "an obstacle row reported as (obstacle, body) instead of (body, obstacle)"),
+    Mutant("prediction_no_feed_forward", "compiled/stages/limits.py",
+           "        dd = rff[r]",
+           "        dd = 0.0", (X,),
+           "the damper prediction without the obstacle's motion u^T v"),
+    Mutant("self_prediction_slot", "compiled/stages/limits.py",
+           "            rslot[nr] = m * no + p",
+           "            rslot[nr] = p", (X,),
+           "a self pair's prediction stored in an obstacle pair's slot"),
+    Mutant("verify_no_self", "verify.py",
+           "    ok = kin_ok and dobs.ok and dself.ok and euler <= TOL_EULER",
+           "    ok = kin_ok and dobs.ok and euler <= TOL_EULER", (X,),
+           "verify's verdict without the self distances"),
+    Mutant("verify_distance_field", "verify.py",
+           "            self.max_diff <= TOL_DISTANCE_CYLINDER",
+           "            self.max_depth_diff <= TOL_DISTANCE_CYLINDER", (X,),
+           "verify's distance check reading the overlap depth for the separated distance"),
+    Mutant("verify_no_bound_check", "verify.py",
+           "            and self.bound_violations == 0",
+           "            and self.sign_disagreements == 0", (X,),
+           "verify's distance check without the lower-bound steps"),
+    Mutant("summary_self_column", "outputs/log.py",
+           '        "min_dmin_self_m": mn("dmin_self"),',
+           '        "min_dmin_self_m": mn("dmin_obstacle"),', (X,),
+           "the summary's smallest self distance taken from the obstacle column"),
+    Mutant("warning_self_depth", "simulation.py",
+           '    dob, dse = lo.get("dmin_obstacle", np.inf), lo.get("dmin_self", np.inf)',
+           '    dob, dse = lo.get("dmin_obstacle", np.inf), lo.get("dmin_obstacle", np.inf)',
+           (X,), "the LimitWarning's self depth read from the obstacle column"),
 ]  # fmt: skip
 
 
@@ -193,8 +256,16 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="*", help="mutant names")
     ap.add_argument("--list", action="store_true")
     ap.add_argument("--timeout", type=float, default=900.0, help="per mutant (s)")
+    ap.add_argument("--tests", nargs="+", metavar="FILE",
+                    help="run these test files instead of each mutant's own (e.g. the tests "
+                         "that existed before its own, to see that it survived them)")  # fmt: skip
     args = ap.parse_args(argv)
     chosen = [m for m in MUTANTS if not args.only or m.name in args.only]
+    if args.only and len(chosen) < len(set(args.only)):
+        unknown = sorted(set(args.only) - {m.name for m in MUTANTS})
+        raise SystemExit(f"unknown mutant(s): {' '.join(unknown)}")
+    if args.tests:
+        chosen = [replace(m, tests=tuple(args.tests)) for m in chosen]
     if args.list:
         for m in chosen:
             print(f"{m.name:26s} {m.file:24s} {' '.join(m.tests)}")
