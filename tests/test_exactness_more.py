@@ -136,35 +136,42 @@ def test_cond_scaled_is_the_scaled_jacobians_condition_number():
 
 
 # ------------------------------------------------------------ (c) multipliers, n_limits, rows
-def _daqp_duals(A, b, lo, hi, C, c_lo, rho=1e4):
+def _daqp_duals(A, b, lo, hi, C, c_lo):
     """The step's QP by daqp (qpsolvers): (x, multipliers in our sign convention, slacks).
     Ours: A x - b + [I; C]^T lam = 0, so a bound's lam is daqp's z_box and a row's (C x >=
-    c_lo, given to daqp as -C x <= -c_lo) is -z. Infeasible: the slack QP of
-    redundancy.solver.solve_limited, one slack per row at cost rho max(A_ii, 1) / 2 s^2."""
+    c_lo, given to daqp as -C x <= -c_lo) is -z. Infeasible: as redundancy.solver.solve_limited
+    does, the least slacks first (``least_relaxation``), then the same QP with each relaxed
+    row lowered by its slack (and the compiled step's 1e-12 m/s), solved by daqp here; its
+    duals are then the step's multipliers, or None where daqp calls that set infeasible."""
+    from redundancy.solver import least_relaxation
+
     qpsolvers = pytest.importorskip("qpsolvers")
     pytest.importorskip("daqp")
-    n, m = len(b), C.shape[0]
+    m = C.shape[0]
     kw = dict(solver="daqp", primal_tol=1e-12, dual_tol=1e-12)
-    prob = qpsolvers.Problem(A, -b, -C if m else None, -c_lo if m else None, lb=lo, ub=hi)
-    sol = qpsolvers.solve_problem(prob, **kw)
+
+    def solve(rhs):
+        prob = qpsolvers.Problem(A, -b, -C if m else None, -rhs if m else None, lb=lo, ub=hi)
+        return qpsolvers.solve_problem(prob, **kw)
+
+    sol = solve(c_lo)
     if sol.found:
         return sol.x, np.r_[sol.z_box, -sol.z if m else []], np.zeros(m)
-    w = rho * max(float(np.max(np.diag(A))), 1.0)
-    H = np.block([[A, np.zeros((n, m))], [np.zeros((m, n)), w * np.eye(m)]])
-    prob = qpsolvers.Problem(H, np.r_[-b, np.zeros(m)], -np.hstack([C, np.eye(m)]), -c_lo,
-                             lb=np.r_[lo, np.zeros(m)], ub=np.r_[hi, np.full(m, np.inf)])
-    sol = qpsolvers.solve_problem(prob, **kw)
-    assert sol.found
-    return sol.x[:n], np.r_[sol.z_box[:n], -sol.z], np.maximum(sol.x[n:], 0.0)
+    slack, _ = least_relaxation(lo, hi, C, c_lo)
+    sol = solve(np.where(slack > 0.0, c_lo - slack - 1e-12, c_lo))
+    if not sol.found:
+        return None, None, slack
+    return sol.x, np.r_[sol.z_box, -sol.z], slack
 
 
 def test_multipliers_active_count_and_rows_equal_daqp_and_the_numpy_rows():
     """Each LimitRow's multiplier and ``n_limits`` (the limits active at the solution) had
     never been compared with anything, nor which pairs a damper row names. On crossing
     scenes with a tight speed limit (0.5 rad/s: about a third of the steps relaxed): every
-    multiplier equals daqp's dual on the same QP, the relaxed QP's included; n_limits is
-    the number of daqp's nonzero duals; the rows are the numpy rows' pairs, in order, with
-    their distances."""
+    q_dot equals daqp's on the same QP (a relaxed step's: least slacks, then the objective);
+    where no row was relaxed every multiplier equals daqp's dual and n_limits is the number
+    of daqp's nonzero duals; the rows are the numpy rows' pairs, in order, with their
+    distances."""
     from redundancy.limits.obstacles import obstacle_rows
     from redundancy.limits.self_collision import self_rows
     from redundancy.random_scenes import crossing_scene
@@ -175,7 +182,8 @@ def test_multipliers_active_count_and_rows_equal_daqp_and_the_numpy_rows():
     limits = [rd.JointPositionLimit(), rd.JointVelocityLimit(np.full(robot.n, 0.5)),
               rd.JointAccelerationLimit(), obs, slf]  # fmt: skip
     damp = rd.FixedDamping(1.0)
-    seen = {"steps": 0, "relaxed": 0, "joint": 0, "obstacle": 0, "self rows": 0}
+    seen = {"steps": 0, "relaxed": 0, "relaxed compared": 0, "no daqp": 0, "joint": 0,
+            "obstacle": 0, "self rows": 0}
     for seed in range(2):
         scene = crossing_scene(robot, seed, speed=(0.2, 0.4))
         ctrl = rd.Controller(robot, scene.tasks, damp, solver="qp", limits=limits)
@@ -190,18 +198,26 @@ def test_multipliers_active_count_and_rows_equal_daqp_and_the_numpy_rows():
                                                        qd_prev=prev, obst=obst, predicted=pred)
             x, lam, slack = _daqp_duals(A, b, lo, hi, C, c_lo)
             rows = ctrl.limit_rows()
+            seen["relaxed"] += slack.max(initial=0.0) > 0.0
+            if x is None:  # daqp calls the relaxed set infeasible: no duals to compare
+                seen["no daqp"] += 1
+                q += DT * qd
+                continue
             info = [("obstacle", j, kk, d) for j, kk, d in obstacle_rows(cfg, obst, obs)[2]]
             info += [("self", a, bb, d) for a, bb, d in self_rows(cfg, slf)[2]]
             assert [(r.kind, r.i, r.j) for r in rows[robot.n:]] == [i[:3] for i in info]
             np.testing.assert_allclose([r.value for r in rows[robot.n:]],
                                        [i[3] for i in info], rtol=0, atol=1e-12)
-            scale = max(1.0, float(np.max(np.abs(lam))))
-            mult = np.array([r.multiplier for r in rows])
-            assert np.max(np.abs(mult - lam)) <= 1e-6 * scale, (seed, k, mult, lam)
-            assert ctrl.value("n_limits") == np.count_nonzero(lam), (seed, k)
             assert np.max(np.abs(qd - x)) <= 1e-6 * max(1.0, float(np.max(np.abs(x))))
+            # a relaxed step's rows are lowered to their least slacks, where the feasible set
+            # is degenerate and the multipliers not unique: compare those where they are
+            if slack.max(initial=0.0) == 0.0:
+                scale = max(1.0, float(np.max(np.abs(lam))))
+                mult = np.array([r.multiplier for r in rows])
+                assert np.max(np.abs(mult - lam)) <= 1e-6 * scale, (seed, k, mult, lam)
+                assert ctrl.value("n_limits") == np.count_nonzero(lam), (seed, k)
             seen["steps"] += 1
-            seen["relaxed"] += slack.max(initial=0.0) > 0.0
+            seen["relaxed compared"] += slack.max(initial=0.0) > 0.0
             for r in rows:
                 if r.kind != "self":
                     seen[r.kind] += r.multiplier != 0.0
@@ -209,7 +225,8 @@ def test_multipliers_active_count_and_rows_equal_daqp_and_the_numpy_rows():
             q += DT * qd
     # joint and obstacle limits active (the self rows built, not active), and the relaxed
     # QP's duals compared too
-    assert seen["relaxed"] >= 30 and min(seen["joint"], seen["obstacle"]) >= 100, seen
+    assert seen["relaxed compared"] >= 30 and min(seen["joint"], seen["obstacle"]) >= 100, seen
+    assert seen["no daqp"] <= seen["relaxed"] // 4, seen
     assert seen["self rows"] >= 100, seen
 
 
